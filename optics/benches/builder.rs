@@ -18,7 +18,6 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glory_optics::distribution::Distribution;
-use glory_optics::mie::AngleSet;
 use glory_optics::polydisperse::{
     AngularKernel, INITIAL_PANEL_DX, IndexModel, SizeAveragedTable, TableRequest, build_with_kernel,
 };
@@ -116,12 +115,11 @@ fn one_thread<T: Send>(f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-/// (term × angle × radius) work of a build: Σ terms over radii × the angle evaluations.
+/// (term × angle × radius) work of a build, as the builder counts it (each stage's radii times the
+/// angles that stage evaluates).
 fn work(t: &SizeAveragedTable) -> (usize, f64) {
-    let evals = AngleSet::from_degrees(&angles()).unwrap().evaluations() as f64;
     let radii = t.wavelengths.iter().map(|w| w.radii).sum();
-    let terms: u64 = t.wavelengths.iter().map(|w| w.terms).sum();
-    (radii, terms as f64 * evals)
+    (radii, t.wavelengths.iter().map(|w| w.work).sum())
 }
 
 fn report() {
@@ -242,7 +240,31 @@ fn report_41(slow: bool) {
     }
 }
 
+/// scatrs at rtol 1e-5 at all 41 wavelengths alone (about 25 minutes of one core), its errors at
+/// 380 and 780 nm against glory at tolerance 1e-4 there: `GLORY_BENCH_41=scatrs-1e-5`.
+fn report_41_scatrs_1e5() {
+    let wl = wavelengths_41();
+    let sub = vec![wl[0], wl[40]];
+    let reference =
+        build_with_kernel(&request(1e-4, sub, WATER), AngularKernel::Batched, &|_| {}).unwrap();
+    let (t, c) = (Instant::now(), cpu_seconds());
+    let all = one_thread(|| scatrs_p11(1e-5, &wl, WATER));
+    let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+    let worst = [0usize, 40]
+        .iter()
+        .zip(&reference.wavelengths)
+        .map(|(&i, r)| errors(&all[i], &r.p11).0)
+        .fold(0.0, f64::max);
+    println!(
+        "  scatrs rtol 1e-5, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {worst:.2e} (380, 780 nm)"
+    );
+}
+
 fn bench(c: &mut Criterion) {
+    if std::env::var("GLORY_BENCH_41").as_deref() == Ok("scatrs-1e-5") {
+        report_41_scatrs_1e5();
+        return;
+    }
     if report_41_only() {
         report_41(std::env::var("GLORY_BENCH_SLOW").is_ok());
         return;

@@ -168,3 +168,61 @@ fn bad_requests_are_refused_before_any_work() {
     r.medium_index = 0.5;
     assert!(r.estimate().is_err());
 }
+
+/// A dense angle grid is served from Chebyshev nodes (fewer than the angles asked for) and the
+/// interpolated table is the single sphere's P11 and −P12/P11 at every requested angle to rounding:
+/// the largest sphere the builder meets (x = 343 at 550 nm) and a small one, 601 angles 150–180°,
+/// with 180° and an angle off the uniform grid.
+#[test]
+fn dense_angle_grids_are_interpolated_exactly() {
+    use glory_optics::polydisperse::{AngleInterpolation, BuildOptions, build_with_options};
+    let mut angles: Vec<f64> = (0..601).map(|i| 150.0 + 0.05 * i as f64).collect();
+    angles.push(163.3217);
+    for r in [30.0, 2.0] {
+        let dist = TruncatedDistribution::new(Distribution::mono(r).unwrap(), r, r).unwrap();
+        let req = request(dist, vec![550.0], angles.clone(), 1e-3);
+        let k = 2.0 * std::f64::consts::PI / 0.55;
+        let interp = AngleInterpolation::new(&angles, glory_optics::mie::max_terms(k * r))
+            .unwrap()
+            .expect("601 angles over 30° need fewer nodes");
+        assert!(
+            10 * interp.nodes() < 6 * angles.len(),
+            "{} nodes",
+            interp.nodes()
+        );
+        let t = build_with_options(&req, &BuildOptions::default(), &|_| {}).unwrap();
+        let w = &t.wavelengths[0];
+        let s = mie(
+            k * r,
+            Complex64::new(1.333, 1e-8),
+            &AngleSet::from_degrees(&angles).unwrap(),
+        )
+        .unwrap();
+        let csca = s.efficiencies.qsca * std::f64::consts::PI * r * r;
+        let peak = (0..angles.len())
+            .map(|i| s.s1[i].norm_sqr() + s.s2[i].norm_sqr())
+            .fold(0.0, f64::max);
+        for (i, angle) in angles.iter().enumerate() {
+            let (i1, i2) = (s.s1[i].norm_sqr(), s.s2[i].norm_sqr());
+            let p11 = 2.0 * std::f64::consts::PI * (i1 + i2) / (k * k * csca);
+            let scale = 2.0 * std::f64::consts::PI * peak / (k * k * csca);
+            assert!(
+                (w.p11[i] - p11).abs() < 1e-11 * scale,
+                "r = {r}: P11 at {angle}°: {} vs {p11}",
+                w.p11[i]
+            );
+            let dolp = (i1 - i2) / (i1 + i2);
+            assert!(
+                (w.dolp[i] - dolp).abs() * (i1 + i2) < 1e-10 * peak,
+                "r = {r}: DoLP at {angle}°: {} vs {dolp}",
+                w.dolp[i]
+            );
+        }
+    }
+    // A sparse grid is evaluated directly.
+    assert!(
+        AngleInterpolation::new(&[0.0, 30.0, 90.0, 150.0, 180.0], 400)
+            .unwrap()
+            .is_none()
+    );
+}

@@ -632,6 +632,7 @@ fn jendersie_deon(req: &TableRequest) -> Result<SizeAveragedTable, OpticsError> 
         error_estimate: APPROX_ERROR_ESTIMATE,
         radii: 0,
         terms: 0,
+        work: 0.0,
     };
     Ok(SizeAveragedTable {
         wavelengths: vec![one; req.wavelengths_nm.len()],
@@ -700,6 +701,7 @@ fn fewer_wavelengths(
             error_estimate: wa.error_estimate.max(wb.error_estimate),
             radii: if l == la { wa.radii } else { 0 },
             terms: if l == la { wa.terms } else { 0 },
+            work: if l == la { wa.work } else { 0.0 },
         });
     }
     Ok(SizeAveragedTable {

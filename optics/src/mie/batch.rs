@@ -19,6 +19,7 @@ use num_complex::Complex64;
 
 use super::amplitudes::{Fused, MulAdd, Plain};
 use super::angles::AngleSet;
+use super::coefficient_lanes::{LANES, LaneScratch, compute_lanes};
 use super::coefficients::MieCoefficients;
 use crate::OpticsError;
 
@@ -133,6 +134,7 @@ pub struct BatchEvaluator {
     rows: Vec<Row>,
     /// Relative size below which the angular sums stop (0: every term the coefficients keep).
     term_cutoff: f64,
+    lanes: LaneScratch,
 }
 
 impl BatchEvaluator {
@@ -181,8 +183,11 @@ impl BatchEvaluator {
             self.coefficients
                 .resize_with(xs.len(), MieCoefficients::default);
         }
-        for (c, &x) in self.coefficients.iter_mut().zip(xs) {
-            c.compute(x, m)?;
+        // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`).
+        for (group, cs) in xs.chunks(LANES).zip(self.coefficients.chunks_mut(LANES)) {
+            compute_lanes(group, m, cs, &mut self.lanes)?;
+        }
+        for (c, &x) in self.coefficients.iter().zip(xs) {
             if c.terms() > table.n_max {
                 return Err(OpticsError::InvalidList {
                     name: "batch table",

@@ -42,7 +42,7 @@ use crate::OpticsError;
 
 /// Relative size, against the largest term, below which a term (2n+1)(|aₙ|+|bₙ|) is negligible for
 /// every sum we form, the backward one included.
-const TERM_CUTOFF: f64 = 1e-22;
+pub(super) const TERM_CUTOFF: f64 = 1e-22;
 
 /// Wiscombe's (1980) number of terms, eq. in §II of Appl. Opt. 19, 1505, as used by MIEV0:
 /// x + 4x^⅓ + 1 for x ≤ 8, x + 4.05x^⅓ + 2 for 8 < x < 4200, x + 4x^⅓ + 2 beyond.
@@ -110,14 +110,14 @@ fn coefficient(num: Complex64, chi: Complex64) -> (Complex64, f64) {
 /// allocating. Keep one per thread and call [`MieCoefficients::compute`] for each sphere.
 #[derive(Debug, Clone, Default)]
 pub struct MieCoefficients {
-    x: f64,
-    m: Complex64,
-    a: Vec<Complex64>,
-    b: Vec<Complex64>,
+    pub(super) x: f64,
+    pub(super) m: Complex64,
+    pub(super) a: Vec<Complex64>,
+    pub(super) b: Vec<Complex64>,
     /// Σ(2n+1)(|aₙ|²+|bₙ|²)
-    sca_sum: f64,
+    pub(super) sca_sum: f64,
     /// Σ(2n+1)(Re aₙ − |aₙ|² + Re bₙ − |bₙ|²)
-    abs_sum: f64,
+    pub(super) abs_sum: f64,
     e_mx: Vec<Complex64>,
     e_x: Vec<f64>,
 }

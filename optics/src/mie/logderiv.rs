@@ -59,7 +59,7 @@ pub(crate) fn regular_part_real(x: f64, nmax: usize, e: &mut Vec<f64>) {
 
 /// Eₙ(z) from the continued fraction, modified Lentz method, for f = b₀ − 1/(b₁ − 1/(b₂ − …)),
 /// b_k = (2n + 3 + 2k)/z, and Eₙ = −1/f.
-fn lentz_start_complex(inv_z: Complex64, n: usize) -> Complex64 {
+pub(super) fn lentz_start_complex(inv_z: Complex64, n: usize) -> Complex64 {
     let one = Complex64::new(1.0, 0.0);
     let tiny = Complex64::new(TINY, 0.0);
     let b = |k: usize| (2.0 * (n + k) as f64 + 3.0) * inv_z;
@@ -91,7 +91,7 @@ fn lentz_start_complex(inv_z: Complex64, n: usize) -> Complex64 {
     -super::coefficients::cdiv(one, f)
 }
 
-fn lentz_start_real(inv_x: f64, n: usize) -> f64 {
+pub(super) fn lentz_start_real(inv_x: f64, n: usize) -> f64 {
     let b = |k: usize| (2.0 * (n + k) as f64 + 3.0) * inv_x;
     let mut f = b(0);
     if f == 0.0 {

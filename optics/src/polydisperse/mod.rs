@@ -22,8 +22,23 @@
 //! is below `tolerance` times the value. The table reports the largest such ratio as its
 //! `error_estimate`.
 //!
+//! ## Two stages
+//! Most of the radii that refinement evaluates are parents it later bisects (about 45 % on the glory
+//! slice). When the request has at least 2 × [`PROXY_ANGLES`] angles, the refinement above first runs
+//! on [`PROXY_ANGLES`] of them, evenly spread (the *proxy stage*, where a radius costs little more
+//! than its coefficients); then the panels it ended with are evaluated at every angle and refined
+//! further on every angle, by the same rule, until the tolerance holds there. The reported estimate
+//! is always the second stage's, on every requested angle.
+//!
+//! ## Angles
+//! Dense angle grids are evaluated at fewer Chebyshev nodes in θ and interpolated exactly (every
+//! size-averaged angular quantity is a cosine polynomial of bounded degree; [`AngleInterpolation`]):
+//! 601 angles over 150–180° become 303 nodes at x = 343. Each panel's error estimate is carried to
+//! the requested angles by a local interpolation, the final i₁, i₂ by the exact one.
+//!
 //! ## Cost
-//! Each radius costs its coefficients aₙ, bₙ and the angular sums at the table's angles. By default
+//! Each radius costs its coefficients aₙ, bₙ (eight radii at once, one per vector lane:
+//! `mie::coefficient_lanes`) and the angular sums at the evaluated angles. By default
 //! ([`AngularKernel::Batched`]) πₙ, τₙ are tabulated once per table in a [`BatchTable`] and a panel's
 //! 15 radii are summed together, a register-blocked matrix product (`mie::batch`); the sums stop at
 //! terms below 1e-9·tolerance of the largest. Panels of a refinement round are evaluated in parallel
@@ -49,6 +64,10 @@ use crate::mie::{self, AngleSet, BatchEvaluator, BatchTable, Mie, MieCoefficient
 /// needed were 117k (δx = 0.5), 107k (0.25), 102k (0.12), 121k (0.06) (BENCHMARKS.md §2): finer
 /// starts waste nodes where the integrand is smooth, coarser ones waste the bisected parents.
 pub const INITIAL_PANEL_DX: f64 = 0.25;
+/// Angles of the proxy stage: a request with at least twice as many first refines its radius panels
+/// on this many of its angles (every radius then costs its coefficients and a few sums), and only the
+/// panels that stage ends with are evaluated at every angle and refined further (BENCHMARKS.md §2).
+pub const PROXY_ANGLES: usize = 48;
 /// Smallest tolerance a table may ask for.
 pub const TOLERANCE_MIN: f64 = 1e-6;
 /// Largest tolerance a table may ask for.
@@ -125,9 +144,12 @@ pub struct WavelengthResult {
     pub error_estimate: f64,
     /// Number of radii (Mie evaluations) used.
     pub radii: usize,
-    /// Σ over those radii of the series terms kept: times the angle evaluations
-    /// ([`AngleSet::evaluations`]) this is the (term × angle × radius) work of the angular sums.
+    /// Σ over those radii of the series terms kept (both stages of the refinement).
     pub terms: u64,
+    /// The (term × angle × radius) work of the angular sums: each radius's terms times the angle
+    /// evaluations ([`AngleSet::evaluations`]) of the stage that evaluated it (the proxy stage's
+    /// subset or every angle).
+    pub work: f64,
 }
 
 /// A computed table, in physics terms (the format crate stores it).
@@ -266,9 +288,19 @@ struct Wavelength<'a> {
     /// Where the angular sums may stop ([`BatchEvaluator::with_term_cutoff`]).
     term_cutoff: f64,
     dist: &'a TruncatedDistribution,
+    /// When `angles` are Chebyshev nodes standing for the requested angles: the map to them.
+    interp: Option<&'a AngleInterpolation>,
 }
 
 impl Wavelength<'_> {
+    /// An angular quantity at the evaluated angles, at the requested ones.
+    fn at_requested(&self, v: &[f64]) -> Vec<f64> {
+        match self.interp {
+            Some(i) => i.apply(v),
+            None => v.to_vec(),
+        }
+    }
+
     /// Accumulate `weight ×` the integrand at radius r into `value` (layout of [`Panel::value`]);
     /// returns the number of series terms used.
     fn add_radius(
@@ -369,10 +401,14 @@ impl Wavelength<'_> {
                 }
             }
         }
-        let mut err = Vec::with_capacity(j + 2);
-        for i in 0..j {
-            err.push((kron[i] + kron[j + i] - gauss[i] - gauss[j + i]).abs());
-        }
+        let diff: Vec<f64> = (0..j)
+            .map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i])
+            .collect();
+        let diff = match self.interp {
+            Some(i) => i.apply_local(&diff),
+            None => diff,
+        };
+        let mut err: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
         err.push((kron[2 * j] - gauss[2 * j]).abs());
         err.push((kron[2 * j + 1] - gauss[2 * j + 1]).abs());
         Ok(Panel {
@@ -411,10 +447,71 @@ pub fn build_with_kernel(
     kernel: AngularKernel,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<SizeAveragedTable, OpticsError> {
+    let options = BuildOptions {
+        kernel,
+        ..BuildOptions::default()
+    };
+    build_with_options(req, &options, progress)
+}
+
+/// How the builder works, for measurements: every choice gives the same table to within its
+/// tolerance. [`build`] uses the default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BuildOptions {
+    /// How the angular sums are formed.
+    pub kernel: AngularKernel,
+    /// Angles of the proxy stage (0: none), [`PROXY_ANGLES`] by default.
+    pub proxy_angles: usize,
+    /// Evaluate at Chebyshev nodes and interpolate, where that needs fewer angles
+    /// ([`AngleInterpolation`]); on by default.
+    pub angle_nodes: bool,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        Self {
+            kernel: AngularKernel::Batched,
+            proxy_angles: PROXY_ANGLES,
+            angle_nodes: true,
+        }
+    }
+}
+
+/// [`build`] with chosen [`BuildOptions`].
+pub fn build_with_options(
+    req: &TableRequest,
+    options: &BuildOptions,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<SizeAveragedTable, OpticsError> {
     req.validate()?;
-    let angles = AngleSet::from_degrees(&req.angles_deg)?;
+    let (_, r_max) = req.distribution.range();
+    let l_min = req
+        .wavelengths_nm
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let n_max = mie::max_terms(mie::size_parameter(r_max * 1000.0, l_min, req.medium_index));
+    let interp = if options.angle_nodes {
+        AngleInterpolation::new(&req.angles_deg, n_max)?
+    } else {
+        None
+    };
+    let angles = match &interp {
+        Some(i) => AngleSet::from_degrees(&i.nodes_deg)?,
+        None => AngleSet::from_degrees(&req.angles_deg)?,
+    };
+    let kernel = options.kernel;
+    let proxy_angles = options.proxy_angles;
     let moments = req.distribution.moments()?;
     let table = batch_table(req, &angles, kernel)?;
+    let proxy_set = match proxy_degrees(&req.angles_deg, proxy_angles) {
+        Some(d) if req.distribution.has_continuous() => Some(AngleSet::from_degrees(&d)?),
+        _ => None,
+    };
+    let proxy_table = match &proxy_set {
+        Some(set) => batch_table(req, set, kernel)?,
+        None => None,
+    };
     let nw = req.wavelengths_nm.len();
     let mut out = Vec::with_capacity(nw);
     for (iw, &l) in req.wavelengths_nm.iter().enumerate() {
@@ -426,10 +523,18 @@ pub fn build_with_kernel(
             table: table.as_ref(),
             term_cutoff: term_cutoff(req.tolerance),
             dist: &req.distribution,
+            interp: interp.as_ref(),
         };
+        let proxy = proxy_set.as_ref().map(|set| Wavelength {
+            angles: set,
+            table: proxy_table.as_ref(),
+            interp: None,
+            ..wl
+        });
         let report = |f: f64| progress((iw as f64 + f.clamp(0.0, 1.0)) / nw as f64);
         out.push(integrate_wavelength(
             &wl,
+            proxy.as_ref(),
             req.tolerance,
             req.max_panels,
             &report,
@@ -442,6 +547,196 @@ pub fn build_with_kernel(
         moments,
         error_estimate,
     })
+}
+
+/// Requested angles served from Chebyshev nodes in θ.
+///
+/// Every size-averaged angular quantity the table holds is, in θ, a cosine polynomial of degree at
+/// most 2N (N the largest order summed): πₙ(cos θ) and τₙ(cos θ) are polynomials of degree n−1 and n
+/// in cos θ (BH 4.46–4.47), so |S1|², |S2|² have degree ≤ 2N, and averaging over radii keeps that.
+/// On an interval of half-width ℓ the Chebyshev coefficients of cos(kθ) are Bessel values J_j(kℓ),
+/// which fall below 1e-15 once j > kℓ + 12 (kℓ)^⅓ (the Airy regime of J_j near its turning point,
+/// Ai(15) ≈ 1e-17). So `C = 2Nℓ + 12 (2Nℓ)^⅓ + 10` Chebyshev–Lobatto nodes over the requested span
+/// represent it to rounding, and barycentric interpolation (Berrut & Trefethen 2004, SIAM Rev. 46,
+/// 501, eq. 5.2 with the weights of the second-kind points) gives the requested angles; its Lebesgue
+/// constant is below 4 for C ≤ 10⁴. Used only where C is less than 0.8 × the number of distinct
+/// requested angles: dense grids such as 601 angles over 150–180° (C = 276 at x = 345).
+#[derive(Debug, Clone)]
+pub struct AngleInterpolation {
+    /// The nodes, degrees, both ends of the requested span included exactly.
+    pub nodes_deg: Vec<f64>,
+    /// Weight of node i for requested angle t at `i·requested + t` (node-major, so that applying
+    /// the map is a run of contiguous multiply-adds).
+    weights: Vec<f64>,
+    requested: usize,
+    /// For the panels' error estimates: per requested angle, the first of its [`LOCAL`] nearest
+    /// nodes and their Lagrange weights.
+    local: Vec<(usize, [f64; LOCAL])>,
+}
+
+/// Nodes of the local interpolation that carries each panel's error estimate to the requested
+/// angles: accurate to about 1e-4 of the estimate at the densest grids (the estimate needs no more),
+/// and 60× cheaper than the exact map.
+const LOCAL: usize = 10;
+
+impl AngleInterpolation {
+    /// The nodes for `degrees` (a request) up to order `n_max`, or `None` where they would not be
+    /// fewer.
+    pub fn new(degrees: &[f64], n_max: usize) -> Result<Option<Self>, OpticsError> {
+        let mut sorted = degrees.to_vec();
+        sorted.sort_unstable_by(f64::total_cmp);
+        sorted.dedup();
+        let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
+        let half = 0.5 * (hi - lo).to_radians();
+        let kl = 2.0 * n_max as f64 * half;
+        let count = (kl + 12.0 * kl.cbrt() + 10.0).ceil() as usize;
+        if sorted.len() < 3 || count as f64 >= 0.8 * sorted.len() as f64 {
+            return Ok(None);
+        }
+        let mid = 0.5 * (lo + hi);
+        let last = count - 1;
+        let nodes_deg: Vec<f64> = (0..count)
+            .map(|i| match i {
+                0 => hi,
+                i if i == last => lo,
+                i => mid + 0.5 * (hi - lo) * (std::f64::consts::PI * i as f64 / last as f64).cos(),
+            })
+            .collect();
+        let bary: Vec<f64> = (0..count)
+            .map(|i| {
+                let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+                if i == 0 || i == last { 0.5 * s } else { s }
+            })
+            .collect();
+        let a = degrees.len();
+        let mut weights = vec![0.0; a * count];
+        let mut row = vec![0.0; count];
+        for (t, &d) in degrees.iter().enumerate() {
+            row.iter_mut().for_each(|r| *r = 0.0);
+            if let Some(k) = nodes_deg.iter().position(|&n| n == d) {
+                row[k] = 1.0;
+            } else {
+                let mut total = 0.0;
+                for (r, (&n, &w)) in row.iter_mut().zip(nodes_deg.iter().zip(&bary)) {
+                    *r = w / (d - n);
+                    total += *r;
+                }
+                row.iter_mut().for_each(|r| *r /= total);
+            }
+            for (i, &r) in row.iter().enumerate() {
+                weights[i * a + t] = r;
+            }
+        }
+        // Nodes run from hi down to lo; the LOCAL nearest to d form a window.
+        let local = degrees
+            .iter()
+            .map(|&d| {
+                let nearest = nodes_deg
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| (a.1 - d).abs().total_cmp(&(b.1 - d).abs()))
+                    .map_or(0, |n| n.0);
+                let start = nearest
+                    .saturating_sub(LOCAL / 2)
+                    .min(count.saturating_sub(LOCAL));
+                let xs: Vec<f64> = (0..LOCAL.min(count))
+                    .map(|k| nodes_deg[start + k])
+                    .collect();
+                let mut w = [0.0; LOCAL];
+                for (k, wk) in w.iter_mut().enumerate().take(xs.len()) {
+                    *wk = xs
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != k)
+                        .map(|(_, &xi)| (d - xi) / (xs[k] - xi))
+                        .product();
+                }
+                (start, w)
+            })
+            .collect();
+        Ok(Some(Self {
+            nodes_deg,
+            weights,
+            requested: degrees.len(),
+            local,
+        }))
+    }
+
+    /// Values at the nodes → values at the requested angles.
+    pub fn apply(&self, at_nodes: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.requested];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the feature this function is compiled for was detected at run time.
+                unsafe { axpy_columns_avx512(&self.weights, at_nodes, &mut out) };
+                return out;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: as above.
+                unsafe { axpy_columns_avx2(&self.weights, at_nodes, &mut out) };
+                return out;
+            }
+        }
+        axpy_columns(&self.weights, at_nodes, &mut out);
+        out
+    }
+}
+
+/// `out += Σᵢ vᵢ · columnᵢ`, the columns `out.len()` long one after another in `columns`.
+#[inline(always)]
+fn axpy_columns(columns: &[f64], v: &[f64], out: &mut [f64]) {
+    for (column, &v) in columns.chunks_exact(out.len()).zip(v) {
+        for (o, w) in out.iter_mut().zip(column) {
+            *o += w * v;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn axpy_columns_avx512(columns: &[f64], v: &[f64], out: &mut [f64]) {
+    axpy_columns(columns, v, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn axpy_columns_avx2(columns: &[f64], v: &[f64], out: &mut [f64]) {
+    axpy_columns(columns, v, out)
+}
+
+impl AngleInterpolation {
+    /// Values at the nodes → values at the requested angles by the local interpolation (for error
+    /// estimates only).
+    fn apply_local(&self, at_nodes: &[f64]) -> Vec<f64> {
+        self.local
+            .iter()
+            .map(|(start, w)| w.iter().zip(&at_nodes[*start..]).map(|(w, v)| w * v).sum())
+            .collect()
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.nodes_deg.len()
+    }
+}
+
+/// `count` of the requested angles, evenly spread over them in sorted order (both ends kept), for
+/// the proxy stage; `None` when the request has fewer than twice as many (the stage would not pay).
+fn proxy_degrees(degrees: &[f64], count: usize) -> Option<Vec<f64>> {
+    let mut sorted = degrees.to_vec();
+    sorted.sort_unstable_by(f64::total_cmp);
+    sorted.dedup();
+    if count < 2 || sorted.len() < 2 * count {
+        return None;
+    }
+    let last = sorted.len() - 1;
+    let picked: Vec<f64> = (0..count)
+        .map(|i| sorted[(i * last + (count - 1) / 2) / (count - 1)])
+        .collect();
+    Some(picked)
 }
 
 /// Relative term size below which the builder's angular sums stop: 1e-9 of the tolerance. A dropped
@@ -475,8 +770,124 @@ fn batch_table(
     BatchTable::new(angles, n_max, BATCH_TABLE_MAX_BYTES).map(Some)
 }
 
+/// How one wavelength's integral went: the panels it ended with and what it cost.
+struct Refined {
+    panels: Vec<Panel>,
+    error_estimate: f64,
+    radii: usize,
+    terms: u64,
+}
+
+/// Bisect `panels` of `wl`, worst first, until the summed error estimate of every angle's i₁ + i₂
+/// and of C_ext, C_sca is below `tol` of its value (`base`: what the atoms add, in the panels'
+/// layout), or `max_panels` is reached. `progress` gets the fraction of the way, on a log scale, from
+/// the first estimate to the tolerance.
+fn refine(
+    wl: &Wavelength<'_>,
+    mut panels: Vec<Panel>,
+    base: &[f64],
+    tol: f64,
+    max_panels: usize,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Refined, OpticsError> {
+    let j = wl.angles.len();
+    let (mut radii, mut terms) = (0usize, 0u64);
+    let mut first_ratio = None;
+    loop {
+        // Totals over panels (recomputed: cheap next to the Mie work, and free of drift). The
+        // error estimate is the plain sum of the panels' |K15 − G7|. (Adding them in quadrature,
+        // as if unresolved Mie ripple gave errors of random sign, underestimates the error at
+        // 180°: missed resonance peaks bias every under-resolved panel low. Measured in
+        // BENCHMARKS.md.)
+        let mut value = base.to_vec();
+        let mut err_sum = vec![0.0; panels.first().map_or(0, |p| p.err.len())];
+        for p in &panels {
+            value.iter_mut().zip(&p.value).for_each(|(t, v)| *t += v);
+            err_sum.iter_mut().zip(&p.err).for_each(|(t, v)| *t += v);
+        }
+        let sum: Vec<f64> = (0..j).map(|i| value[i] + value[j + i]).collect();
+        let scale: Vec<f64> = wl
+            .at_requested(&sum)
+            .into_iter()
+            .chain([value[2 * j], value[2 * j + 1]])
+            .map(|v| v.abs().max(f64::MIN_POSITIVE))
+            .collect();
+        let ratio = err_sum
+            .iter()
+            .zip(&scale)
+            .map(|(v, s)| v / s)
+            .fold(0.0, f64::max);
+        let first = *first_ratio.get_or_insert(ratio);
+        if ratio <= tol || panels.len() >= max_panels {
+            return Ok(Refined {
+                panels,
+                error_estimate: ratio,
+                radii,
+                terms,
+            });
+        }
+        if first > tol {
+            progress(((first / ratio).ln() / (first / tol).ln()).clamp(0.0, 0.99));
+        }
+        // Score each panel by its largest share of the allowed error; split the worst.
+        let allowed: Vec<f64> = scale.iter().map(|s| tol * s).collect();
+        let mut scored: Vec<(f64, usize)> = panels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let s = p
+                    .err
+                    .iter()
+                    .zip(&allowed)
+                    .map(|(e, a)| e / a)
+                    .fold(0.0, f64::max);
+                // A panel too narrow to split further is left as it is.
+                let splittable = p.b - p.a > 1e-9 * p.b;
+                (if splittable { s } else { 0.0 }, i)
+            })
+            .collect();
+        scored.sort_unstable_by(|x, y| y.0.total_cmp(&x.0));
+        if scored[0].0 == 0.0 {
+            return Ok(Refined {
+                panels,
+                error_estimate: ratio,
+                radii,
+                terms,
+            });
+        }
+        let cutoff = 0.25 * scored[0].0;
+        let room = max_panels.saturating_sub(panels.len()).max(1);
+        let batch = scored
+            .iter()
+            .take_while(|s| s.0 >= cutoff && s.0 > 0.0)
+            .take(room.min((panels.len() / 2).max(8)))
+            .map(|s| s.1)
+            .collect::<Vec<_>>();
+        let mut halves = Vec::with_capacity(2 * batch.len());
+        for &i in &batch {
+            let (a, b) = (panels[i].a, panels[i].b);
+            let mid = 0.5 * (a + b);
+            halves.push((a, mid));
+            halves.push((mid, b));
+        }
+        let mut new = evaluate_panels(wl, &halves)?;
+        radii += 15 * new.len();
+        terms += new.iter().map(|p| p.terms).sum::<u64>();
+        let mut remove = batch;
+        remove.sort_unstable_by(|a, b| b.cmp(a));
+        for i in remove {
+            panels.swap_remove(i);
+        }
+        panels.append(&mut new);
+    }
+}
+
+/// One wavelength: the atoms exactly, the continuous part by [`refine`] — first, when the request
+/// has many angles, on `proxy` (a subset of them, see [`PROXY_ANGLES`]) from the initial panels,
+/// then on every angle from the panels the proxy stage ended with.
 fn integrate_wavelength(
     wl: &Wavelength<'_>,
+    proxy: Option<&Wavelength<'_>>,
     tol: f64,
     max_panels: usize,
     progress: &(dyn Fn(f64) + Sync),
@@ -486,6 +897,7 @@ fn integrate_wavelength(
     let mut total = vec![0.0; q];
     let mut radii = 0usize;
     let mut terms = 0u64;
+    let mut work = 0.0;
 
     // The monodisperse parts are exact: one evaluation each.
     let mut scratch = wl.new_scratch();
@@ -493,109 +905,59 @@ fn integrate_wavelength(
         terms += wl.add_radius(atom.r_um, atom.weight, &mut scratch, &mut total)?;
         radii += 1;
     }
+    work += terms as f64 * wl.angles.evaluations() as f64;
     let mut panels: Vec<Panel> = Vec::new();
     let mut error_estimate = 0.0;
     if wl.dist.has_continuous() {
         let (r_min, r_max) = wl.dist.range();
         let edges = wl.dist.panel_edges(wl.dx0 / wl.k, 0.25)?;
-        let spans: Vec<(f64, f64)> = edges.windows(2).map(|w| (w[0], w[1])).collect();
+        let mut spans: Vec<(f64, f64)> = edges.windows(2).map(|w| (w[0], w[1])).collect();
         debug_assert!(spans.first().is_none_or(|s| s.0 == r_min));
         debug_assert!(spans.last().is_none_or(|s| s.1 == r_max));
-        panels = evaluate_panels(wl, &spans)?;
-        radii += 15 * panels.len();
-        terms += panels.iter().map(|p| p.terms).sum::<u64>();
-        let mut first_ratio = None;
-        loop {
-            // Totals over panels (recomputed: cheap next to the Mie work, and free of drift). The
-            // error estimate is the plain sum of the panels' |K15 − G7|. (Adding them in quadrature,
-            // as if unresolved Mie ripple gave errors of random sign, underestimates the error at
-            // 180°: missed resonance peaks bias every under-resolved panel low. Measured in
-            // BENCHMARKS.md.)
-            let mut value = total.clone();
-            let mut err_sum = vec![0.0; j + 2];
-            for p in &panels {
-                value.iter_mut().zip(&p.value).for_each(|(t, v)| *t += v);
-                err_sum.iter_mut().zip(&p.err).for_each(|(t, v)| *t += v);
+        let mut stage_progress: (f64, f64) = (0.0, 1.0);
+        if let Some(pw) = proxy {
+            // The atoms in the proxy's layout, for its scale.
+            let pj = pw.angles.len();
+            let mut base = vec![0.0; 2 * pj + N_CROSS];
+            let mut ps = pw.new_scratch();
+            let mut pterms = 0;
+            for atom in wl.dist.atoms() {
+                pterms += pw.add_radius(atom.r_um, atom.weight, &mut ps, &mut base)?;
             }
-            let scale: Vec<f64> = (0..j)
-                .map(|i| value[i] + value[j + i])
-                .chain([value[2 * j], value[2 * j + 1]])
-                .map(|v| v.abs().max(f64::MIN_POSITIVE))
-                .collect();
-            let ratio = err_sum
-                .iter()
-                .zip(&scale)
-                .map(|(v, s)| v / s)
-                .fold(0.0, f64::max);
-            error_estimate = ratio;
-            let first = *first_ratio.get_or_insert(ratio);
-            if ratio <= tol || panels.len() >= max_panels {
-                break;
-            }
-            // Progress: how far the error has come down, on a log scale, towards the tolerance.
-            if first > tol {
-                progress(((first / ratio).ln() / (first / tol).ln()).clamp(0.0, 0.99));
-            }
-            // Score each panel by its largest share of the allowed error; split the worst.
-            let allowed: Vec<f64> = scale.iter().map(|s| tol * s).collect();
-            let mut scored: Vec<(f64, usize)> = panels
-                .iter()
-                .enumerate()
-                .map(|(i, p)| {
-                    let s = p
-                        .err
-                        .iter()
-                        .zip(&allowed)
-                        .map(|(e, a)| e / a)
-                        .fold(0.0, f64::max);
-                    // A panel too narrow to split further is left as it is.
-                    let splittable = p.b - p.a > 1e-9 * p.b;
-                    (if splittable { s } else { 0.0 }, i)
-                })
-                .collect();
-            scored.sort_unstable_by(|x, y| y.0.total_cmp(&x.0));
-            if scored[0].0 == 0.0 {
-                break;
-            }
-            let cutoff = 0.25 * scored[0].0;
-            let room = max_panels.saturating_sub(panels.len()).max(1);
-            let batch = scored
-                .iter()
-                .take_while(|s| s.0 >= cutoff && s.0 > 0.0)
-                .take(room.min((panels.len() / 2).max(8)))
-                .map(|s| s.1)
-                .collect::<Vec<_>>();
-            let mut halves = Vec::with_capacity(2 * batch.len());
-            for &i in &batch {
-                let (a, b) = (panels[i].a, panels[i].b);
-                let mid = 0.5 * (a + b);
-                halves.push((a, mid));
-                halves.push((mid, b));
-            }
-            let mut new = evaluate_panels(wl, &halves)?;
-            radii += 15 * new.len();
-            terms += new.iter().map(|p| p.terms).sum::<u64>();
-            let mut remove = batch;
-            remove.sort_unstable_by(|a, b| b.cmp(a));
-            for i in remove {
-                panels.swap_remove(i);
-            }
-            panels.append(&mut new);
+            let first = evaluate_panels(pw, &spans)?;
+            let first_radii = 15 * first.len();
+            pterms += first.iter().map(|p| p.terms).sum::<u64>();
+            let report = |f: f64| progress(0.5 * f);
+            let done = refine(pw, first, &base, tol, max_panels, &report)?;
+            radii += first_radii + done.radii;
+            pterms += done.terms;
+            terms += pterms;
+            work += pterms as f64 * pw.angles.evaluations() as f64;
+            spans = done.panels.iter().map(|p| (p.a, p.b)).collect();
+            spans.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            stage_progress = (0.5, 0.5);
         }
+        let first = evaluate_panels(wl, &spans)?;
+        let mut fterms: u64 = first.iter().map(|p| p.terms).sum();
+        radii += 15 * first.len();
+        let report = |f: f64| progress(stage_progress.0 + stage_progress.1 * f);
+        let done = refine(wl, first, &total, tol, max_panels, &report)?;
+        radii += done.radii;
+        fterms += done.terms;
+        terms += fterms;
+        work += fterms as f64 * wl.angles.evaluations() as f64;
+        error_estimate = done.error_estimate;
+        panels = done.panels;
     }
     for p in &panels {
         total.iter_mut().zip(&p.value).for_each(|(t, v)| *t += v);
     }
     let (i1, rest) = total.split_at(j);
     let (i2, cross) = rest.split_at(j);
-    Ok(finish_wavelength(
-        i1,
-        i2,
-        cross,
-        error_estimate,
-        radii,
-        terms,
-    ))
+    let (i1, i2) = (wl.at_requested(i1), wl.at_requested(i2));
+    let mut out = finish_wavelength(&i1, &i2, cross, error_estimate, radii, terms);
+    out.work = work;
+    Ok(out)
 }
 
 /// A wavelength's result from the size-averaged i1, i2 (µm², per angle) and the five cross-section
@@ -638,6 +1000,7 @@ pub(crate) fn finish_wavelength(
         error_estimate,
         radii,
         terms,
+        work: terms as f64 * i1.len() as f64,
     }
 }
 

@@ -1,0 +1,446 @@
+//! The coefficients aₙ, bₙ of up to [`LANES`] spheres of the same index at once, one sphere per SIMD
+//! lane: the same method as [`super::coefficients`] (BH 4.88 with the regular part Eₙ of the
+//! logarithmic derivative, Lentz's start, ψₙ upward below x and by the ratio above, each coefficient
+//! as r/(r − i) or 1/(1 − iw)), arranged so that the compiler vectorises across spheres.
+//!
+//! Why: one sphere's recurrences are serial chains of complex divisions — the downward Eₙ(mx) waits
+//! on the previous order's division — so the scalar code runs at the latency of the divider, about
+//! 50 ns per order (BENCHMARKS.md §2.1). Eight spheres side by side fill the vector divider instead.
+//! The differences from the scalar code, all inside the validated domain:
+//!
+//! * every lane runs to the highest top order of the group (starting the downward recurrence higher
+//!   is exact: the start is the continued fraction at that order); each lane keeps its own terms by
+//!   the same tail test;
+//! * the ψₙ branch (upward below x, ratio above) is chosen per lane by a select, both computed;
+//! * complex divisions are p·q̄/|q|² instead of Smith's algorithm. Inside the domain |q|² stays
+//!   within 1e-300…1e300 (the largest, χₙ at x = 1e-6, is about 1e123); a lane whose results are not
+//!   all finite is recomputed by the scalar code anyway.
+//!
+//! The test `lanes_match_the_scalar_coefficients` holds the two to 1e-12.
+
+use num_complex::Complex64;
+
+use super::coefficients::{MieCoefficients, TERM_CUTOFF, check_domain, max_order, wiscombe_terms};
+use super::logderiv;
+use crate::OpticsError;
+
+/// Spheres per group.
+pub const LANES: usize = 8;
+type V = [f64; LANES];
+
+/// Buffers for [`compute_lanes`], kept between groups.
+#[derive(Debug, Default, Clone)]
+pub struct LaneScratch {
+    /// Eₙ(mx), re and im, per order; Eₙ(x) per order.
+    e_mx_re: Vec<V>,
+    e_mx_im: Vec<V>,
+    e_x: Vec<V>,
+    /// aₙ, bₙ (re, im) per order.
+    a_re: Vec<V>,
+    a_im: Vec<V>,
+    b_re: Vec<V>,
+    b_im: Vec<V>,
+}
+
+/// Coefficients of the spheres `xs` (1…[`LANES`] of them) at relative index `m` into `out[..xs.len()]`.
+pub fn compute_lanes(
+    xs: &[f64],
+    m: Complex64,
+    out: &mut [MieCoefficients],
+    scratch: &mut LaneScratch,
+) -> Result<(), OpticsError> {
+    let k = xs.len();
+    if k == 0 || k > LANES || out.len() < k {
+        return Err(OpticsError::InvalidList {
+            name: "coefficient lanes",
+            reason: format!("1 to {LANES} spheres and as many outputs; got {k}"),
+        });
+    }
+    for &x in xs {
+        check_domain(x, m)?;
+    }
+    let x: V = std::array::from_fn(|l| xs[l.min(k - 1)]);
+    let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
+    let sums = dispatch(&x, m, nmax, scratch);
+    for (l, o) in out.iter_mut().enumerate().take(k) {
+        let (terms, sca, abs) = sums[l];
+        o.x = x[l];
+        o.m = m;
+        o.a.clear();
+        o.b.clear();
+        let mut finite = sca.is_finite() && abs.is_finite();
+        for n in 1..=terms {
+            let a = Complex64::new(scratch.a_re[n][l], scratch.a_im[n][l]);
+            let b = Complex64::new(scratch.b_re[n][l], scratch.b_im[n][l]);
+            finite &= a.is_finite() && b.is_finite();
+            o.a.push(a);
+            o.b.push(b);
+        }
+        o.sca_sum = sca;
+        o.abs_sum = abs;
+        if !finite {
+            o.compute(x[l], m)?;
+        }
+    }
+    Ok(())
+}
+
+/// (terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts)) per lane.
+type Sums = [(usize, f64, f64); LANES];
+
+/// Eₙ(z) and Eₙ(x) at order `n` for every lane from the continued fraction of `logderiv`
+/// (Lentz 1976 eq. 5, modified Lentz method), all lanes stepping together until every one has
+/// converged to 1e-16; a lane that does not converge within the cap gets the scalar start.
+#[inline(always)]
+fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> (V, V, V) {
+    const TINY: f64 = 1e-300;
+    let b = |k: usize| 2.0 * (n + k) as f64 + 3.0;
+    let (mut fr, mut fi, mut fx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut cr, mut ci, mut cx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut dr, mut di, mut dx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        fr[l] = b(0) * iz_re[l];
+        fi[l] = b(0) * iz_im[l];
+        fx[l] = b(0) * ix[l];
+        (cr[l], ci[l], cx[l]) = (fr[l], fi[l], fx[l]);
+    }
+    let cap = 100_000 + 4 * x.iter().fold(0.0f64, |a, &v| a.max(v * m.norm())) as usize;
+    let mut converged = false;
+    for k in 1..cap {
+        let bk = b(k);
+        let mut worst = 0.0f64;
+        for l in 0..LANES {
+            // d ← 1/(b_k − d), c ← b_k − 1/c, f ← f·c·d (complex, then real).
+            let (br, bi) = (bk * iz_re[l], bk * iz_im[l]);
+            let (er, ei) = (br - dr[l], bi - di[l]);
+            let id = 1.0 / (er * er + ei * ei).max(TINY);
+            dr[l] = er * id;
+            di[l] = -ei * id;
+            let ic = 1.0 / (cr[l] * cr[l] + ci[l] * ci[l]).max(TINY);
+            let (icr, ici) = (cr[l] * ic, -ci[l] * ic);
+            cr[l] = br - icr;
+            ci[l] = bi - ici;
+            let (tr, ti) = (cr[l] * dr[l] - ci[l] * di[l], cr[l] * di[l] + ci[l] * dr[l]);
+            let (gr, gi) = (fr[l] * tr - fi[l] * ti, fr[l] * ti + fi[l] * tr);
+            fr[l] = gr;
+            fi[l] = gi;
+            let bx = bk * ix[l];
+            let ex = bx - dx[l];
+            dx[l] = 1.0 / if ex == 0.0 { TINY } else { ex };
+            cx[l] = bx - 1.0 / if cx[l] == 0.0 { TINY } else { cx[l] };
+            let tx = cx[l] * dx[l];
+            fx[l] *= tx;
+            let change = ((tr - 1.0).abs() + ti.abs()).max((tx - 1.0).abs());
+            worst = worst.max(change);
+        }
+        if worst < 1e-16 {
+            converged = true;
+            break;
+        }
+    }
+    let (mut er, mut ei, mut ex) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        let inv = 1.0 / (fr[l] * fr[l] + fi[l] * fi[l]).max(TINY);
+        er[l] = -fr[l] * inv;
+        ei[l] = fi[l] * inv;
+        ex[l] = -1.0 / fx[l];
+        if !(converged && er[l].is_finite() && ei[l].is_finite() && ex[l].is_finite()) {
+            let e = logderiv::lentz_start_complex((m * x[l]).inv(), n);
+            (er[l], ei[l]) = (e.re, e.im);
+            ex[l] = logderiv::lentz_start_real(1.0 / x[l], n);
+        }
+    }
+    (er, ei, ex)
+}
+
+#[inline(always)]
+fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+    let rows = nmax + 1;
+    for v in [
+        &mut s.e_mx_re,
+        &mut s.e_mx_im,
+        &mut s.e_x,
+        &mut s.a_re,
+        &mut s.a_im,
+        &mut s.b_re,
+        &mut s.b_im,
+    ] {
+        // Every row a lane reads is written below first: grow, never clear.
+        if v.len() < rows {
+            v.resize(rows, [0.0; LANES]);
+        }
+    }
+    // 1/z and 1/x per lane.
+    let mut iz_re = [0.0; LANES];
+    let mut iz_im = [0.0; LANES];
+    let mut ix = [0.0; LANES];
+    for l in 0..LANES {
+        let iz = (m * x[l]).inv();
+        iz_re[l] = iz.re;
+        iz_im[l] = iz.im;
+        ix[l] = 1.0 / x[l];
+    }
+    let (sr, si, sx) = lentz_starts(&iz_re, &iz_im, &ix, nmax, m, x);
+    s.e_mx_re[nmax] = sr;
+    s.e_mx_im[nmax] = si;
+    s.e_x[nmax] = sx;
+    // Eₙ₋₁ = −1/((2n+1)/z + Eₙ) downward, both arguments (logderiv's recurrence).
+    for n in (1..=nmax).rev() {
+        let c = 2.0 * n as f64 + 1.0;
+        let (hi_re, hi_im, hi_x) = (s.e_mx_re[n], s.e_mx_im[n], s.e_x[n]);
+        let (mut lo_re, mut lo_im, mut lo_x) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            let wr = c * iz_re[l] + hi_re[l];
+            let wi = c * iz_im[l] + hi_im[l];
+            let d = 1.0 / (wr * wr + wi * wi).max(f64::MIN_POSITIVE);
+            lo_re[l] = -wr * d;
+            lo_im[l] = wi * d;
+            let w = c * ix[l] + hi_x[l];
+            lo_x[l] = -1.0 / if w == 0.0 { f64::MIN_POSITIVE } else { w };
+        }
+        s.e_mx_re[n - 1] = lo_re;
+        s.e_mx_im[n - 1] = lo_im;
+        s.e_x[n - 1] = lo_x;
+    }
+
+    let inv_m = m.inv();
+    let k2 = inv_m * inv_m - 1.0;
+    let mut psi_prev = [0.0; LANES];
+    let mut psi = [0.0; LANES];
+    let mut chi_prev = [0.0; LANES];
+    let mut chi = [0.0; LANES];
+    let mut nw = [0.0; LANES];
+    for l in 0..LANES {
+        let (sn, cs) = x[l].sin_cos();
+        // ψ₋₁ = cos x, ψ₀ = sin x, χ₋₁ = −sin x, χ₀ = cos x (BH 4.89, χₙ = −x yₙ(x)).
+        psi_prev[l] = cs;
+        psi[l] = sn;
+        chi_prev[l] = -sn;
+        chi[l] = cs;
+        nw[l] = wiscombe_terms(x[l]) as f64;
+    }
+    let mut biggest: V = [0.0; LANES];
+    let mut sca = [0.0; LANES];
+    let mut abs = [0.0; LANES];
+    let mut terms = [0.0; LANES];
+    let mut live = [1.0; LANES];
+    for n in 1..=nmax {
+        let nf = n as f64;
+        let np1 = nf + 1.0;
+        let w2 = 2.0 * nf + 1.0;
+        let (emr, emi, ex) = (s.e_mx_re[n], s.e_mx_im[n], s.e_x[n]);
+        let ex_prev = s.e_x[n - 1];
+        let (mut ar, mut ai, mut br, mut bi) =
+            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            let below = nf < x[l];
+            // ψ, χ from order n−1 to n.
+            let up = (2.0 * nf - 1.0) * ix[l] * psi[l] - psi_prev[l];
+            let ratio = -ex_prev[l] * psi[l];
+            let psi_n = if below { up } else { ratio };
+            let chi_n = (2.0 * nf - 1.0) * ix[l] * chi[l] - chi_prev[l];
+            psi_prev[l] = psi[l];
+            psi[l] = psi_n;
+            chi_prev[l] = chi[l];
+            chi[l] = chi_n;
+            // Dₙ(mx) = Eₙ(mx) + (n+1)/(mx); pa = D/m + n/x, pb = m D + n/x.
+            let (dr, di) = (emr[l] + np1 * iz_re[l], emi[l] + np1 * iz_im[l]);
+            let nx = nf * ix[l];
+            let pa_r = dr * inv_m.re - di * inv_m.im + nx;
+            let pa_i = dr * inv_m.im + di * inv_m.re;
+            let pb_r = dr * m.re - di * m.im + nx;
+            let pb_i = dr * m.im + di * m.re;
+            // Numerators: below x, p ψₙ − ψₙ₋₁; above, ψₙ (Eₙ(mx)/m − Eₙ(x) + (n+1)/x (1/m² − 1))
+            // and ψₙ (m Eₙ(mx) − Eₙ(x)) (the (n+1)/x parts cancelled, as in the scalar code).
+            let p = psi[l];
+            let q = psi_prev[l];
+            let da_r = emr[l] * inv_m.re - emi[l] * inv_m.im - ex[l] + np1 * ix[l] * k2.re;
+            let da_i = emr[l] * inv_m.im + emi[l] * inv_m.re + np1 * ix[l] * k2.im;
+            let db_r = emr[l] * m.re - emi[l] * m.im - ex[l];
+            let db_i = emr[l] * m.im + emi[l] * m.re;
+            let (na_r, na_i) = if below {
+                (pa_r * p - q, pa_i * p)
+            } else {
+                (da_r * p, da_i * p)
+            };
+            let (nb_r, nb_i) = if below {
+                (pb_r * p - q, pb_i * p)
+            } else {
+                (db_r * p, db_i * p)
+            };
+            let (c, cp) = (chi[l], chi_prev[l]);
+            let (ca_r, ca_i) = (pa_r * c - cp, pa_i * c);
+            let (cb_r, cb_i) = (pb_r * c - cp, pb_i * c);
+            let (a_r, a_i, a_abs) = coefficient(na_r, na_i, ca_r, ca_i);
+            let (b_r, b_i, b_abs) = coefficient(nb_r, nb_i, cb_r, cb_i);
+            ar[l] = a_r;
+            ai[l] = a_i;
+            br[l] = b_r;
+            bi[l] = b_i;
+            // The tail test of the scalar code, per lane: stop past Wiscombe's count at the first
+            // term below TERM_CUTOFF of the largest.
+            let size = w2 * (a_r.abs() + a_i.abs() + b_r.abs() + b_i.abs());
+            biggest[l] = biggest[l].max(size);
+            // Selects, not multiplications by 0/1: a finished lane's later orders may overflow.
+            let stop = nf > nw[l] && size < TERM_CUTOFF * biggest[l];
+            live[l] = if stop { 0.0 } else { live[l] };
+            let on = live[l] != 0.0;
+            let add_sca = w2 * (a_r * a_r + a_i * a_i + b_r * b_r + b_i * b_i);
+            let add_abs = w2 * (a_abs + b_abs);
+            terms[l] += live[l];
+            sca[l] = if on { sca[l] + add_sca } else { sca[l] };
+            abs[l] = if on { abs[l] + add_abs } else { abs[l] };
+        }
+        s.a_re[n] = ar;
+        s.a_im[n] = ai;
+        s.b_re[n] = br;
+        s.b_im[n] = bi;
+        if live.iter().all(|&v| v == 0.0) {
+            break;
+        }
+    }
+    std::array::from_fn(|l| (terms[l] as usize, sca[l], abs[l]))
+}
+
+/// One coefficient from its numerator N and the χ-part C of its denominator, as
+/// `coefficients::coefficient` (same two branches, chosen by |N|₁ ≤ |C|₁), returning (re, im,
+/// Re c − |c|²). Division as p·q̄/|q|².
+#[inline(always)]
+fn coefficient(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64) {
+    let small = nr.abs() + ni.abs() <= cr.abs() + ci.abs();
+    // r = N/C (small) or w = C/N.
+    let (pr, pi, qr, qi) = if small {
+        (nr, ni, cr, ci)
+    } else {
+        (cr, ci, nr, ni)
+    };
+    let iq = 1.0 / (qr * qr + qi * qi).max(f64::MIN_POSITIVE);
+    let rr = (pr * qr + pi * qi) * iq;
+    let ri = (pi * qr - pr * qi) * iq;
+    // small: c = (|r|² − t + i s)/den, den = s² + (t − 1)², absorption −t/den (r = s + it);
+    // else:  c = ((1 + v) + i u)/den, den = (1 + v)² + u², absorption v/den (w = u + iv).
+    let den_small = rr * rr + (ri - 1.0) * (ri - 1.0);
+    let den_big = (1.0 + ri) * (1.0 + ri) + rr * rr;
+    let den = if small { den_small } else { den_big }.max(f64::MIN_POSITIVE);
+    let inv = 1.0 / den;
+    let re = if small {
+        rr * rr + ri * ri - ri
+    } else {
+        1.0 + ri
+    };
+    let im = rr;
+    let ab = if small { -ri } else { ri };
+    (re * inv, im * inv, ab * inv)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn lanes_avx512(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+    lanes_body(x, m, nmax, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn lanes_avx2(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+    lanes_body(x, m, nmax, s)
+}
+
+fn dispatch(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the features this function is compiled for were detected at run time.
+            return unsafe { lanes_avx512(x, m, nmax, s) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: as above.
+            return unsafe { lanes_avx2(x, m, nmax, s) };
+        }
+    }
+    lanes_body(x, m, nmax, s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane agrees with the scalar coefficients to 1e-12 of the largest term and keeps the same
+    /// number of terms, across the domain's corners: tiny and large x, both ψ branches in one group,
+    /// absorbing and nearly index-matched spheres, groups of every length.
+    #[test]
+    fn lanes_match_the_scalar_coefficients() {
+        let groups: Vec<Vec<f64>> = vec![
+            vec![1e-6, 3e-6, 1e-5],
+            vec![0.1, 0.5, 0.99, 1.0, 1.01, 2.0, 7.9, 8.1],
+            (0..8).map(|i| 150.0 + 0.031 * i as f64).collect(),
+            (0..5).map(|i| 23.0 + 37.0 * i as f64).collect(),
+            vec![343.7],
+            vec![3000.0, 3000.2, 2999.9, 3001.0, 3000.5, 3000.7, 3000.1],
+            vec![2.0e4, 2.0e4 + 0.3],
+        ];
+        let ms = [
+            Complex64::new(1.333, 0.0),
+            Complex64::new(1.333, 1e-9),
+            Complex64::new(1.5, 0.1),
+            Complex64::new(1.0001, 0.0),
+            Complex64::new(10.0, 10.0),
+            Complex64::new(0.5, 0.0),
+        ];
+        let mut scratch = LaneScratch::default();
+        let mut out = vec![MieCoefficients::default(); LANES];
+        for m in ms {
+            for xs in &groups {
+                compute_lanes(xs, m, &mut out, &mut scratch).unwrap();
+                for (l, &x) in xs.iter().enumerate() {
+                    let one = MieCoefficients::new(x, m).unwrap();
+                    let got = &out[l];
+                    assert_eq!(got.terms(), one.terms(), "x = {x}, m = {m}");
+                    let scale = one
+                        .a()
+                        .iter()
+                        .chain(one.b())
+                        .map(|c| c.norm())
+                        .fold(0.0, f64::max);
+                    for (what, u, v) in [("a", got.a(), one.a()), ("b", got.b(), one.b())] {
+                        for (n, (p, q)) in u.iter().zip(v).enumerate() {
+                            assert!(
+                                (p - q).norm() <= 1e-12 * scale,
+                                "x = {x}, m = {m}: {what}_{} = {p} vs {q}",
+                                n + 1
+                            );
+                        }
+                    }
+                    let (e, f) = (got.efficiencies(), one.efficiencies());
+                    // Qback is a cancelling sum (near m = 1 it is 1e-9 of Qsca): its rounding is
+                    // measured against Qsca.
+                    for (p, q, what, floor) in [
+                        (e.qext, f.qext, "qext", 0.0),
+                        (e.qsca, f.qsca, "qsca", 0.0),
+                        (e.qback, f.qback, "qback", f.qsca),
+                        (e.g, f.g, "g", 0.0),
+                    ] {
+                        assert!(
+                            (p - q).abs() <= 1e-11 * q.abs().max(floor).max(1e-300),
+                            "x = {x}, m = {m}: {what} {p} vs {q}"
+                        );
+                    }
+                    assert!((e.qabs - f.qabs).abs() <= 1e-11 * f.qext.max(1e-300));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_groups_are_refused() {
+        let mut s = LaneScratch::default();
+        let mut out = vec![MieCoefficients::default(); LANES + 1];
+        let m = Complex64::new(1.33, 0.0);
+        assert!(compute_lanes(&[], m, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0; LANES + 1], m, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0, -1.0], m, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0], m, &mut [], &mut s).is_err());
+    }
+}
