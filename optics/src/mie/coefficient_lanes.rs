@@ -12,9 +12,10 @@
 //!   is exact: the start is the continued fraction at that order); each lane keeps its own terms by
 //!   the same tail test;
 //! * the ψₙ branch (upward below x, ratio above) is chosen per lane by a select, both computed;
-//! * complex divisions are p·q̄/|q|² instead of Smith's algorithm. Inside the domain |q|² stays
-//!   within 1e-300…1e300 (the largest, χₙ at x = 1e-6, is about 1e123); a lane whose results are not
-//!   all finite is recomputed by the scalar code anyway.
+//! * complex divisions are p·q̄/|q|² instead of Smith's algorithm, and each coefficient is N/(N − iC)
+//!   in one division. Inside the domain |q|² stays within 1e-300…1e300 (the largest, with χₙ at
+//!   x = 1e-6, is about 1e137); a lane whose results are not all finite is recomputed by the scalar
+//!   code anyway.
 //!
 //! The test `lanes_match_the_scalar_coefficients` holds the two to 1e-12.
 
@@ -63,21 +64,21 @@ pub fn compute_lanes(
     let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
     let sums = dispatch(&x, m, nmax, scratch);
     for (l, o) in out.iter_mut().enumerate().take(k) {
-        let (terms, sca, abs) = sums[l];
+        let (terms, sca, abs, back, gsum) = sums[l];
         o.x = x[l];
         o.m = m;
         o.a.clear();
         o.b.clear();
+        // A non-finite coefficient makes its lane's sums non-finite too (|a|² enters `sca`).
         let mut finite = sca.is_finite() && abs.is_finite();
-        for n in 1..=terms {
-            let a = Complex64::new(scratch.a_re[n][l], scratch.a_im[n][l]);
-            let b = Complex64::new(scratch.b_re[n][l], scratch.b_im[n][l]);
-            finite &= a.is_finite() && b.is_finite();
-            o.a.push(a);
-            o.b.push(b);
-        }
+        let (ar, ai) = (&scratch.a_re[1..=terms], &scratch.a_im[1..=terms]);
+        let (br, bi) = (&scratch.b_re[1..=terms], &scratch.b_im[1..=terms]);
+        o.a.extend(ar.iter().zip(ai).map(|(r, i)| Complex64::new(r[l], i[l])));
+        o.b.extend(br.iter().zip(bi).map(|(r, i)| Complex64::new(r[l], i[l])));
         o.sca_sum = sca;
         o.abs_sum = abs;
+        finite &= back.is_finite() && gsum.is_finite();
+        o.sums = Some((back, gsum));
         if !finite {
             o.compute(x[l], m)?;
         }
@@ -85,8 +86,8 @@ pub fn compute_lanes(
     Ok(())
 }
 
-/// (terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts)) per lane.
-type Sums = [(usize, f64, f64); LANES];
+/// (terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts), backward sum, g sum) per lane.
+type Sums = [(usize, f64, f64, Complex64, f64); LANES];
 
 /// Eₙ(z) and Eₙ(x) at order `n` for every lane from the continued fraction of `logderiv`
 /// (Lentz 1976 eq. 5, modified Lentz method), all lanes stepping together until every one has
@@ -108,7 +109,7 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
     let mut converged = false;
     for k in 1..cap {
         let bk = b(k);
-        let mut worst = 0.0f64;
+        let mut change = [0.0; LANES];
         for l in 0..LANES {
             // d ← 1/(b_k − d), c ← b_k − 1/c, f ← f·c·d (complex, then real).
             let (br, bi) = (bk * iz_re[l], bk * iz_im[l]);
@@ -130,10 +131,10 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
             cx[l] = bx - 1.0 / if cx[l] == 0.0 { TINY } else { cx[l] };
             let tx = cx[l] * dx[l];
             fx[l] *= tx;
-            let change = ((tr - 1.0).abs() + ti.abs()).max((tx - 1.0).abs());
-            worst = worst.max(change);
+            change[l] = ((tr - 1.0).abs() + ti.abs()).max((tx - 1.0).abs());
         }
-        if worst < 1e-16 {
+        // (Not a running max inside the loop above: that reduction would keep it scalar.)
+        if change.iter().all(|&c| c < 1e-16) {
             converged = true;
             break;
         }
@@ -224,6 +225,11 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
     let mut abs = [0.0; LANES];
     let mut terms = [0.0; LANES];
     let mut live = [1.0; LANES];
+    // Σ(2n+1)(−1)ⁿ(aₙ − bₙ) (re, im) and the g sum (BH 4.62 as `coefficients::efficiencies`), with
+    // the previous order's coefficients for its cross terms.
+    let (mut back_re, mut back_im, mut gsum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut pa_re, mut pa_im, mut pb_re, mut pb_im) =
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for n in 1..=nmax {
         let nf = n as f64;
         let np1 = nf + 1.0;
@@ -290,6 +296,19 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
             terms[l] += live[l];
             sca[l] = if on { sca[l] + add_sca } else { sca[l] };
             abs[l] = if on { abs[l] + add_abs } else { abs[l] };
+            let sign = if n % 2 == 0 { w2 } else { -w2 };
+            let add_br = sign * (a_r - b_r);
+            let add_bi = sign * (a_i - b_i);
+            let own = w2 / (nf * np1) * (a_r * b_r + a_i * b_i);
+            let cross = (nf - 1.0) * np1 / nf
+                * (pa_re[l] * a_r + pa_im[l] * a_i + pb_re[l] * b_r + pb_im[l] * b_i);
+            back_re[l] = if on { back_re[l] + add_br } else { back_re[l] };
+            back_im[l] = if on { back_im[l] + add_bi } else { back_im[l] };
+            gsum[l] = if on { gsum[l] + own + cross } else { gsum[l] };
+            pa_re[l] = a_r;
+            pa_im[l] = a_i;
+            pb_re[l] = b_r;
+            pb_im[l] = b_i;
         }
         s.a_re[n] = ar;
         s.a_im[n] = ai;
@@ -299,38 +318,30 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
             break;
         }
     }
-    std::array::from_fn(|l| (terms[l] as usize, sca[l], abs[l]))
+    std::array::from_fn(|l| {
+        (
+            terms[l] as usize,
+            sca[l],
+            abs[l],
+            Complex64::new(back_re[l], back_im[l]),
+            gsum[l],
+        )
+    })
 }
 
-/// One coefficient from its numerator N and the χ-part C of its denominator, as
-/// `coefficients::coefficient` (same two branches, chosen by |N|₁ ≤ |C|₁), returning (re, im,
-/// Re c − |c|²). Division as p·q̄/|q|².
+/// One coefficient from its numerator N and the χ-part C of its denominator D = N − iC (BH 4.88
+/// written as in `coefficients`): c = N/D = N·D̄/|D|², and its absorption part
+/// Re c − |c|² = Re(N·conj(D − N))/|D|² = −Im(N·C̄)/|D|², a product, so it stays ≥ 0 without the
+/// cancellation of Qext − Qsca (the scalar code's r/(r − i) form, one division instead of two).
+/// Returns (re, im, absorption).
 #[inline(always)]
 fn coefficient(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64) {
-    let small = nr.abs() + ni.abs() <= cr.abs() + ci.abs();
-    // r = N/C (small) or w = C/N.
-    let (pr, pi, qr, qi) = if small {
-        (nr, ni, cr, ci)
-    } else {
-        (cr, ci, nr, ni)
-    };
-    let iq = 1.0 / (qr * qr + qi * qi).max(f64::MIN_POSITIVE);
-    let rr = (pr * qr + pi * qi) * iq;
-    let ri = (pi * qr - pr * qi) * iq;
-    // small: c = (|r|² − t + i s)/den, den = s² + (t − 1)², absorption −t/den (r = s + it);
-    // else:  c = ((1 + v) + i u)/den, den = (1 + v)² + u², absorption v/den (w = u + iv).
-    let den_small = rr * rr + (ri - 1.0) * (ri - 1.0);
-    let den_big = (1.0 + ri) * (1.0 + ri) + rr * rr;
-    let den = if small { den_small } else { den_big }.max(f64::MIN_POSITIVE);
-    let inv = 1.0 / den;
-    let re = if small {
-        rr * rr + ri * ri - ri
-    } else {
-        1.0 + ri
-    };
-    let im = rr;
-    let ab = if small { -ri } else { ri };
-    (re * inv, im * inv, ab * inv)
+    let (dr, di) = (nr + ci, ni - cr);
+    let inv = 1.0 / (dr * dr + di * di).max(f64::MIN_POSITIVE);
+    let re = (nr * dr + ni * di) * inv;
+    let im = (ni * dr - nr * di) * inv;
+    let ab = -(ni * cr - nr * ci) * inv;
+    (re, im, ab)
 }
 
 #[cfg(target_arch = "x86_64")]

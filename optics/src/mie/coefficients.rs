@@ -118,6 +118,9 @@ pub struct MieCoefficients {
     pub(super) sca_sum: f64,
     /// Σ(2n+1)(Re aₙ − |aₙ|² + Re bₙ − |bₙ|²)
     pub(super) abs_sum: f64,
+    /// Σ(2n+1)(−1)ⁿ(aₙ − bₙ) and the g sum of [`Self::efficiencies`], when the code that computed
+    /// the coefficients formed them already (`coefficient_lanes`).
+    pub(super) sums: Option<(Complex64, f64)>,
     e_mx: Vec<Complex64>,
     e_x: Vec<f64>,
 }
@@ -143,6 +146,7 @@ impl MieCoefficients {
         self.b.clear();
         self.sca_sum = 0.0;
         self.abs_sum = 0.0;
+        self.sums = None;
 
         let inv_m = m.inv();
         let inv_m2_minus_1 = inv_m * inv_m - 1.0;
@@ -232,6 +236,23 @@ impl MieCoefficients {
         let x2 = self.x * self.x;
         let qsca = 2.0 * self.sca_sum / x2;
         let qabs = 2.0 * self.abs_sum / x2;
+        let (back, gsum) = self.sums.unwrap_or_else(|| self.back_and_g_sums());
+        let g = if self.sca_sum > 0.0 {
+            4.0 * gsum / (x2 * qsca)
+        } else {
+            0.0
+        };
+        Efficiencies {
+            qext: qsca + qabs,
+            qsca,
+            qabs,
+            qback: back.norm_sqr() / x2,
+            g,
+        }
+    }
+
+    /// Σ(2n+1)(−1)ⁿ(aₙ − bₙ) and Σ[(2n+1)/(n(n+1)) Re aₙb̄ₙ + n(n+2)/(n+1) Re(aₙā ₙ₊₁ + bₙb̄ₙ₊₁)].
+    fn back_and_g_sums(&self) -> (Complex64, f64) {
         let mut back = Complex64::new(0.0, 0.0);
         let mut gsum = 0.0;
         let n_terms = self.a.len();
@@ -246,18 +267,7 @@ impl MieCoefficients {
                 gsum += n * (n + 2.0) / (n + 1.0) * (an * an1.conj() + bn * bn1.conj()).re;
             }
         }
-        let g = if self.sca_sum > 0.0 {
-            4.0 * gsum / (x2 * qsca)
-        } else {
-            0.0
-        };
-        Efficiencies {
-            qext: qsca + qabs,
-            qsca,
-            qabs,
-            qback: back.norm_sqr() / x2,
-            g,
-        }
+        (back, gsum)
     }
 }
 
