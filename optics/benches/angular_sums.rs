@@ -4,8 +4,8 @@
 //!
 //! * `recurrence`: `Mie::evaluate` per radius — πₙ, τₙ recomputed for every sphere (what the builder
 //!   did before `mie::batch`).
-//! * `batch`: `BatchEvaluator::evaluate` — πₙ, τₙ from a `BatchTable`, 5 spheres × 8 angles per
-//!   register block (what the builder does now).
+//! * `batch`: `BatchEvaluator::evaluate` — πₙ ± τₙ from a `BatchTable`, the sums as S1 ± S2 (4 real
+//!   FMAs, 8 flops per unit), 3 spheres × 16 angles per register block (what the builder does now).
 //! * `faer`: the same sums as one real matrix product per panel with faer 0.24 (`matmul`, one
 //!   thread): [4R × 2N]·[2N × A], rows (S1 re, S1 im, S2 re, S2 im) per sphere from
 //!   [cₙaₙ | cₙbₙ] and [cₙbₙ | cₙaₙ], columns [πₙ; τₙ] per angle. (A complex matmul would spend 4
@@ -175,7 +175,7 @@ fn bench(c: &mut Criterion) {
         println!("thread-CPU ms per panel (15 radii): coefficients alone {coef:.3}");
         for (name, ms, flops) in [
             ("recurrence", rec, 24.0),
-            ("batch", bat, 16.0),
+            ("batch", bat, 8.0),
             ("faer 15", fa15, 16.0),
             ("faer 60 / 4", fa60, 16.0),
         ] {

@@ -1,19 +1,35 @@
-//! S1, S2 of a batch of spheres at one angle set, with πₙ, τₙ read from a table laid out for it.
+//! S1, S2 of a batch of spheres at one angle set, with πₙ ± τₙ read from a table laid out for it.
 //!
 //! For R spheres and A angles the sums S1 = Σ cₙ(aₙπₙ + bₙτₙ), S2 = Σ cₙ(aₙτₙ + bₙπₙ) (BH 4.74) are
-//! the complex-by-real matrix products [R × N]·[N × A]. The recurrence kernel of [`super::amplitudes`]
-//! recomputes πₙ, τₙ for every sphere (6 extra vector operations per order and 8 angles, on top of
-//! the 8 multiply-adds of the sums); here they are computed once per table ([`BatchTable`]) and every
-//! sphere pays only the 8 multiply-adds. The kernel is a register-blocked matrix product: a block of
-//! W = 8 angles (one AVX-512 register) times R spheres keeps its 4R accumulators in registers while
-//! the orders stream past; the table is stored block by block, [order][π(8), τ(8)], so that a block's
-//! orders are one contiguous run (n_max × 128 bytes: 54 kB at n_max = 420, which stays in L2 while
-//! every group of R spheres of a batch passes over it). BENCHMARKS.md §2 measures this against the
-//! recurrence and against faer's matrix multiply.
+//! complex-by-real matrix products [R × N]·[N × A]. As they stand they cost 4 complex × real
+//! multiply-adds (8 real FMAs) per (term × angle × sphere); rearranged as Wiscombe's MIEV0 sums them,
 //!
-//! Pairs θ, 180° − θ share a column: πₙ(−μ) = (−1)ⁿ⁻¹πₙ(μ), τₙ(−μ) = (−1)ⁿτₙ(μ) (BH 4.48), so their
-//! kernel keeps 8 accumulators per sphere (and blocks fewer spheres). Exactly 0° and 180° use the
-//! closed forms.
+//!   S₊ = S1 + S2 = Σ cₙ(aₙ + bₙ)(πₙ + τₙ),   S₋ = S1 − S2 = Σ cₙ(aₙ − bₙ)(πₙ − τₙ),
+//!
+//! they cost 2 (4 real FMAs, 8 flops), and S1 = (S₊ + S₋)/2, S2 = (S₊ − S₋)/2 once per angle at the
+//! end (the ½ is folded into the coefficients). The recurrence kernel of [`super::amplitudes`]
+//! recomputes πₙ, τₙ for every sphere; here πₙ ± τₙ are computed once per table ([`BatchTable`]) and
+//! every sphere pays only the 4 FMAs.
+//!
+//! The kernel is a register-blocked matrix product: a vector of W angles times R spheres keeps its
+//! accumulators (S₊, S₋ re and im: 4 per sphere and register of angles) in registers while the
+//! orders stream past. The table is stored block by block, [order][π+τ (16), π−τ (16)], so that a
+//! block's orders are one contiguous run (about (n_max + 3) × 256 bytes: 69 kB at n_max = 268, x = 200). The
+//! blocks are outermost and a block's orders are taken in chunks of 64 (16 kB, which stays in L1
+//! while every group of R spheres of the batch runs over it, their partial sums waiting in memory);
+//! the coefficient rows of the whole batch are filled once. With 4 FMAs per sphere, order and
+//! register the kernel is bound by loads unless a table register serves several spheres and a
+//! broadcast coefficient several registers: the AVX-512 build takes 16 angles (two registers) × 3
+//! spheres, the AVX2 build 8 angles (two registers) × 1 sphere (`run_avx512`, `run_avx2`).
+//! BENCHMARKS.md §2 measures this against the recurrence and against faer's matrix multiply.
+//!
+//! Pairs θ, 180° − θ share a column: πₙ(−μ) = σπₙ(μ), τₙ(−μ) = −στₙ(μ), σ = (−1)ⁿ⁻¹ (BH 4.48), so
+//! (π+τ)(−μ) = σ(π−τ)(μ) and (π−τ)(−μ) = σ(π+τ)(μ): S₊(−μ) = Σ σcₙ(aₙ+bₙ)(πₙ−τₙ)(μ), S₋(−μ) =
+//! Σ σcₙ(aₙ−bₙ)(πₙ+τₙ)(μ), 2 more complex × real multiply-adds on the same table and coefficients. The
+//! pairs kernel keeps 8 accumulators per sphere and vector and takes the orders two at a time, σ = +1
+//! then −1, so that σ is the sign of a multiply-add and not a second copy of the coefficients: singles
+//! and pairs stream the same rows, cₙ(aₙ+bₙ)/2, cₙ(aₙ−bₙ)/2 (32 bytes per order and sphere).
+//! Exactly 0° and 180° use the closed forms.
 
 use num_complex::Complex64;
 
@@ -22,19 +38,29 @@ use super::angles::AngleSet;
 use super::coefficients::MieCoefficients;
 use crate::OpticsError;
 
-/// Columns per stored block (one AVX-512 register of f64).
-const PAD: usize = 8;
+/// Columns per stored block (two AVX-512 registers of f64).
+const PAD: usize = 16;
 
-/// πₙ, τₙ for n = 1…`n_max` at an angle set's cosines, blocked for [`BatchEvaluator`].
+/// Rows per stored block for orders up to `n_max`: `n_max` rounded up to even, for the pairs kernel
+/// that takes two orders at a time, and two spare zero rows, so that a sub-block starting inside a
+/// row still has that many whole rows after it.
+fn block_rows(n_max: usize) -> usize {
+    n_max.next_multiple_of(2) + 2
+}
+
+/// πₙ + τₙ, πₙ − τₙ for n = 1…`n_max` at an angle set's cosines, blocked for [`BatchEvaluator`].
 #[derive(Debug, Clone)]
 pub struct BatchTable {
     n_max: usize,
     /// Blocks of the pairs' |μ| first, then of the singles' signed μ.
     pair_blocks: usize,
     single_blocks: usize,
-    /// Block b, order n (0-based): π at `b·(n_max + 1)·2·PAD + n·2·PAD`, τ `PAD` after (one spare
-    /// zero row per block, so that a sub-block starting inside a row still has `n_max` whole rows).
+    /// Block b, order n (0-based): π + τ at `b·block_rows(n_max)·2·PAD + n·2·PAD`, π − τ `PAD`
+    /// after, counted from `data[start]`; zero past `n_max` and past the last angle.
     data: Vec<f64>,
+    /// First element of `data` on a 64-byte boundary, so that no vector load of the kernels
+    /// straddles two cache lines (a clone keeps `start` and so may lose the alignment, not the values).
+    start: usize,
     pairs: Vec<(usize, usize)>,
     singles: Vec<usize>,
     forward: Vec<usize>,
@@ -46,7 +72,7 @@ impl BatchTable {
     /// Bytes a table for `angles` up to order `n_max` takes.
     pub fn bytes(angles: &AngleSet, n_max: usize) -> usize {
         let blocks = angles.pairs.len().div_ceil(PAD) + angles.singles.len().div_ceil(PAD);
-        blocks.max(1) * (n_max + 1) * 2 * PAD * 8
+        (blocks.max(1) * block_rows(n_max) * 2 * PAD + PAD) * 8
     }
 
     /// Tabulate orders 1…`n_max` at the cosines of `angles`; refuses more than `max_bytes`.
@@ -70,15 +96,19 @@ impl BatchTable {
         for (k, s) in angles.singles.iter().enumerate() {
             mu[pair_blocks * PAD + k] = s.0;
         }
-        let mut data = vec![0.0; (pair_blocks + single_blocks) * (n_max + 1) * 2 * PAD];
-        for (b, block) in data.chunks_exact_mut((n_max + 1) * 2 * PAD).enumerate() {
+        let len = block_rows(n_max) * 2 * PAD;
+        let mut data = vec![0.0; (pair_blocks + single_blocks) * len + PAD];
+        let start = data.as_ptr().align_offset(64).min(PAD);
+        for (b, block) in data[start..].chunks_exact_mut(len).enumerate() {
             let mu = &mu[b * PAD..(b + 1) * PAD];
+            // BH 4.47: πₙ₊₁ = (2n+1)/n μπₙ − (n+1)/n πₙ₋₁, τₙ = nμπₙ − (n+1)πₙ₋₁.
             let (mut prev, mut cur) = ([0.0; PAD], [1.0; PAD]);
             for (n0, row) in block.chunks_exact_mut(2 * PAD).take(n_max).enumerate() {
                 let nf = (n0 + 1) as f64;
                 for e in 0..PAD {
-                    row[e] = cur[e];
-                    row[PAD + e] = nf * mu[e] * cur[e] - (nf + 1.0) * prev[e];
+                    let tau = nf * mu[e] * cur[e] - (nf + 1.0) * prev[e];
+                    row[e] = cur[e] + tau;
+                    row[PAD + e] = cur[e] - tau;
                     let next = (2.0 * nf + 1.0) / nf * mu[e] * cur[e] - (nf + 1.0) / nf * prev[e];
                     prev[e] = cur[e];
                     cur[e] = next;
@@ -90,6 +120,7 @@ impl BatchTable {
             pair_blocks,
             single_blocks,
             data,
+            start,
             pairs: angles.pairs.iter().map(|p| (p.1, p.2)).collect(),
             singles: angles.singles.iter().map(|s| s.1).collect(),
             forward: angles.forward.clone(),
@@ -114,14 +145,15 @@ impl BatchTable {
     }
 
     fn block(&self, b: usize) -> &[f64] {
-        let len = (self.n_max + 1) * 2 * PAD;
-        &self.data[b * len..(b + 1) * len]
+        let len = block_rows(self.n_max) * 2 * PAD;
+        &self.data[self.start + b * len..self.start + (b + 1) * len]
     }
 }
 
-/// Coefficients of one order of one sphere, with cₙ = (2n+1)/(n(n+1)) folded in: cₙaₙ, cₙbₙ, and
-/// σₙcₙaₙ, σₙcₙbₙ with σₙ = (−1)ⁿ⁻¹ for the mirrored angle of a pair.
-type Row = [f64; 8];
+/// Coefficients of one order n of one sphere, with ½cₙ = (2n+1)/(2n(n+1)) folded in:
+/// ½cₙ(aₙ + bₙ) re, im, ½cₙ(aₙ − bₙ) re, im. The same rows serve singles and pairs (whose mirrored
+/// angle's σₙ the pairs kernel applies as a sign).
+type Row = [f64; 4];
 
 /// Evaluates batches of spheres against a [`BatchTable`]; keeps its buffers between batches. One per
 /// thread.
@@ -205,62 +237,78 @@ impl BatchEvaluator {
 }
 
 /// Singles: W angles × R spheres, `rows[n·R + r]` the coefficients of sphere r at order n+1, `block`
-/// the block's table starting at sub-block column `sub·W`; returns (S1 re, im, S2 re, im) per sphere.
-/// Iterators only in the loop: a bounds check there would make LLVM store the accumulators to memory
-/// at every order (measured: it then ran slower than the recurrence).
+/// the block's table starting at column `col`; returns (S₊ re, im, S₋ re, im) per sphere. Iterators
+/// only in the loop: a bounds check there would make LLVM store the accumulators to memory at every
+/// order (measured: it then ran slower than the recurrence).
 #[inline(always)]
 fn singles_kernel<M: MulAdd, const W: usize, const R: usize>(
     rows: &[Row],
     terms: usize,
     block: &[f64],
+    mut s: [[[f64; W]; 4]; R],
 ) -> [[[f64; W]; 4]; R] {
-    let mut s = [[[0.0; W]; 4]; R];
     for (tab, c) in block
         .chunks_exact(2 * PAD)
         .zip(rows.chunks_exact(R))
         .take(terms)
     {
-        let p: [f64; W] = std::array::from_fn(|j| tab[j]);
-        let t: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
+        let u: [f64; W] = std::array::from_fn(|j| tab[j]);
+        let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
         for (sr, cr) in s.iter_mut().zip(c) {
-            let [ar, ai, br, bi, ..] = *cr;
+            let [pr, pi, mr, mi] = *cr;
             for j in 0..W {
-                sr[0][j] = M::ma(ar, p[j], M::ma(br, t[j], sr[0][j]));
-                sr[1][j] = M::ma(ai, p[j], M::ma(bi, t[j], sr[1][j]));
-                sr[2][j] = M::ma(ar, t[j], M::ma(br, p[j], sr[2][j]));
-                sr[3][j] = M::ma(ai, t[j], M::ma(bi, p[j], sr[3][j]));
+                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
             }
         }
     }
     s
 }
 
-/// Pairs: as [`singles_kernel`], with S1, S2 at −μ after those at +μ (8 per sphere).
+/// Pairs: as [`singles_kernel`], with S₊, S₋ at −μ after those at +μ (8 per sphere); orders two at a
+/// time, n odd (σ = +1) then n + 1 (σ = −1), so `rows` holds an even number of orders.
 #[inline(always)]
 fn pairs_kernel<M: MulAdd, const W: usize, const R: usize>(
     rows: &[Row],
     terms: usize,
     block: &[f64],
+    mut s: [[[f64; W]; 8]; R],
 ) -> [[[f64; W]; 8]; R] {
-    let mut s = [[[0.0; W]; 8]; R];
     for (tab, c) in block
-        .chunks_exact(2 * PAD)
-        .zip(rows.chunks_exact(R))
-        .take(terms)
+        .chunks_exact(4 * PAD)
+        .zip(rows.chunks_exact(2 * R))
+        .take(terms.div_ceil(2))
     {
-        let p: [f64; W] = std::array::from_fn(|j| tab[j]);
-        let t: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-        for (sr, cr) in s.iter_mut().zip(c) {
-            let [ar, ai, br, bi, sar, sai, sbr, sbi] = *cr;
+        let u: [f64; W] = std::array::from_fn(|j| tab[j]);
+        let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
+        for (sr, cr) in s.iter_mut().zip(&c[..R]) {
+            let [pr, pi, mr, mi] = *cr;
             for j in 0..W {
-                sr[0][j] = M::ma(ar, p[j], M::ma(br, t[j], sr[0][j]));
-                sr[1][j] = M::ma(ai, p[j], M::ma(bi, t[j], sr[1][j]));
-                sr[2][j] = M::ma(ar, t[j], M::ma(br, p[j], sr[2][j]));
-                sr[3][j] = M::ma(ai, t[j], M::ma(bi, p[j], sr[3][j]));
-                sr[4][j] = M::ma(sar, p[j], M::ma(-sbr, t[j], sr[4][j]));
-                sr[5][j] = M::ma(sai, p[j], M::ma(-sbi, t[j], sr[5][j]));
-                sr[6][j] = M::ma(sbr, p[j], M::ma(-sar, t[j], sr[6][j]));
-                sr[7][j] = M::ma(sbi, p[j], M::ma(-sai, t[j], sr[7][j]));
+                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                sr[4][j] = M::ma(pr, v[j], sr[4][j]);
+                sr[5][j] = M::ma(pi, v[j], sr[5][j]);
+                sr[6][j] = M::ma(mr, u[j], sr[6][j]);
+                sr[7][j] = M::ma(mi, u[j], sr[7][j]);
+            }
+        }
+        let u: [f64; W] = std::array::from_fn(|j| tab[2 * PAD + j]);
+        let v: [f64; W] = std::array::from_fn(|j| tab[3 * PAD + j]);
+        for (sr, cr) in s.iter_mut().zip(&c[R..]) {
+            let [pr, pi, mr, mi] = *cr;
+            for j in 0..W {
+                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                sr[4][j] = M::ma(-pr, v[j], sr[4][j]);
+                sr[5][j] = M::ma(-pi, v[j], sr[5][j]);
+                sr[6][j] = M::ma(-mr, u[j], sr[6][j]);
+                sr[7][j] = M::ma(-mi, u[j], sr[7][j]);
             }
         }
     }
@@ -280,39 +328,197 @@ fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
         .unwrap_or(c.terms())
 }
 
-/// Fill `rows` for spheres `group` (R of them, the missing ones zero) up to `terms` orders, sphere r
-/// with its first `used[r]` terms.
-fn fill_rows<const R: usize>(
+/// Append to `rows` the rows of spheres `group` (R of them, the missing ones zero) for `orders`
+/// orders, sphere r with its first `used[r]` terms: row n·R + r of the group's run is sphere r at
+/// order n+1.
+fn push_rows<const R: usize>(
     group: &[MieCoefficients],
     used: &[usize],
-    terms: usize,
+    orders: usize,
     rows: &mut Vec<Row>,
 ) {
-    rows.clear();
-    rows.resize(terms * R, [0.0; 8]);
+    let start = rows.len();
+    rows.resize(start + orders * R, [0.0; 4]);
+    let run = &mut rows[start..];
     for (r, (c, &u)) in group.iter().zip(used).enumerate() {
         for (i, (a, b)) in c.a().iter().zip(c.b()).take(u).enumerate() {
             let n = (i + 1) as f64;
-            let cn = (2.0 * n + 1.0) / (n * (n + 1.0));
-            let sc = if i % 2 == 0 { cn } else { -cn };
-            rows[i * R + r] = [
-                cn * a.re,
-                cn * a.im,
-                cn * b.re,
-                cn * b.im,
-                sc * a.re,
-                sc * a.im,
-                sc * b.re,
-                sc * b.im,
-            ];
+            let half_cn = (2.0 * n + 1.0) / (2.0 * n * (n + 1.0));
+            let (p, m) = (half_cn * (a + b), half_cn * (a - b));
+            run[i * R + r] = [p.re, p.im, m.re, m.im];
         }
     }
 }
 
-/// The whole batch for one kernel width: every group of RS (singles) or RP (pairs) spheres against
-/// every block, blocks outermost so that a block is read from cache by all the groups.
+/// The groups of R spheres of a batch, each as (index, spheres in it, terms its kernel runs, orders
+/// its rows hold: `terms`, rounded up to even if `even`, for the pairs kernel).
+fn groups<const R: usize>(
+    used: &[usize],
+    even: bool,
+) -> impl Iterator<Item = (usize, usize, usize, usize)> + '_ {
+    used.chunks(R).enumerate().map(move |(g, gu)| {
+        let terms = gu.iter().copied().max().unwrap_or(0);
+        let orders = if even {
+            terms.next_multiple_of(2)
+        } else {
+            terms
+        };
+        (g, gu.len(), terms, orders)
+    })
+}
+
+/// The rows of every group of R spheres, one run after another in group order.
+fn fill_rows<const R: usize>(
+    coefficients: &[MieCoefficients],
+    used: &[usize],
+    even: bool,
+    rows: &mut Vec<Row>,
+) {
+    rows.clear();
+    for ((g, _, _, orders), group) in groups::<R>(used, even).zip(coefficients.chunks(R)) {
+        push_rows::<R>(group, &used[g * R..(g * R + group.len())], orders, rows);
+    }
+}
+
+/// The columns of a block of `count` real ones, as (start, true for a tail of width WT): W at a time
+/// and the last ≤ WT (< W) of them with the narrower kernel.
+fn columns<const W: usize, const WT: usize>(count: usize) -> impl Iterator<Item = (usize, bool)> {
+    let mut col = 0;
+    std::iter::from_fn(move || {
+        if col >= count {
+            return None;
+        }
+        let tail = WT < W && count - col <= WT;
+        let at = col;
+        col += if tail { WT } else { W };
+        Some((at, tail))
+    })
+}
+
+/// Store a singles kernel's sums for sphere group `g` (of R) at the block's columns from `at`.
+fn store_singles<const W: usize, const R: usize>(
+    s: &[[[f64; W]; 4]; R],
+    group: usize,
+    g: usize,
+    at: usize,
+    table: &BatchTable,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    let a = table.angles;
+    for (r, sr) in s.iter().enumerate().take(group) {
+        let base = (g * R + r) * a;
+        for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
+            s1[base + i] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+            s2[base + i] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+        }
+    }
+}
+
+/// As [`store_singles`], for a pairs kernel: +μ at the pair's first index, −μ at its second.
+fn store_pairs<const W: usize, const R: usize>(
+    s: &[[[f64; W]; 8]; R],
+    group: usize,
+    g: usize,
+    at: usize,
+    table: &BatchTable,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    let a = table.angles;
+    for (r, sr) in s.iter().enumerate().take(group) {
+        let base = (g * R + r) * a;
+        for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
+            s1[base + lo] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+            s2[base + lo] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+            s1[base + hi] = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
+            s2[base + hi] = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
+        }
+    }
+}
+
+/// Orders per pass of the kernels over a block: a pass's table (ORDER_CHUNK × 256 bytes) stays in
+/// L1 while every group of spheres of the batch runs over it, the groups' partial sums waiting in
+/// `acc`. (On the angular_sums panel 32, 64, 128 and no chunking were within the noise of each other;
+/// what counted was the blocks-outermost order: 1.3× over groups outermost, whose table, 2.6 MB
+/// for 600 angles, streamed from L3 for every group.)
+const ORDER_CHUNK: usize = 64;
+
+/// One column run (W angles from `col`) of one block against every group of R spheres: order
+/// chunks outermost, groups inside, then the sums stored.
 #[inline(always)]
-fn run<M: MulAdd, const W: usize, const RS: usize, const RP: usize>(
+#[allow(clippy::too_many_arguments)]
+fn singles_columns<M: MulAdd, const W: usize, const R: usize>(
+    rows: &[Row],
+    used: &[usize],
+    block: &[f64],
+    col: usize,
+    at: usize,
+    table: &BatchTable,
+    acc: &mut Vec<[[[f64; W]; 4]; R]>,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    acc.clear();
+    acc.resize(used.len().div_ceil(R), [[[0.0; W]; 4]; R]);
+    let top = used.iter().copied().max().unwrap_or(0);
+    for k0 in (0..top).step_by(ORDER_CHUNK) {
+        let mut run = rows;
+        for ((_, _, terms, orders), a) in groups::<R>(used, false).zip(acc.iter_mut()) {
+            let (mine, rest) = run.split_at(orders * R);
+            run = rest;
+            if terms > k0 {
+                let n = (terms - k0).min(ORDER_CHUNK);
+                *a =
+                    singles_kernel::<M, W, R>(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
+            }
+        }
+    }
+    for ((g, len, _, _), a) in groups::<R>(used, false).zip(acc.iter()) {
+        store_singles(a, len, g, at, table, s1, s2);
+    }
+}
+
+/// As [`singles_columns`], for the pairs (order chunks even, as the kernel takes orders by two).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pairs_columns<M: MulAdd, const W: usize, const R: usize>(
+    rows: &[Row],
+    used: &[usize],
+    block: &[f64],
+    col: usize,
+    at: usize,
+    table: &BatchTable,
+    acc: &mut Vec<[[[f64; W]; 8]; R]>,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    acc.clear();
+    acc.resize(used.len().div_ceil(R), [[[0.0; W]; 8]; R]);
+    let top = used.iter().copied().max().unwrap_or(0);
+    for k0 in (0..top).step_by(ORDER_CHUNK) {
+        let mut run = rows;
+        for ((_, _, terms, orders), a) in groups::<R>(used, true).zip(acc.iter_mut()) {
+            let (mine, rest) = run.split_at(orders * R);
+            run = rest;
+            if terms > k0 {
+                let n = (terms - k0).min(ORDER_CHUNK);
+                *a = pairs_kernel::<M, W, R>(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
+            }
+        }
+    }
+    for ((g, len, _, _), a) in groups::<R>(used, true).zip(acc.iter()) {
+        store_pairs(a, len, g, at, table, s1, s2);
+    }
+}
+
+/// Every singles block against every group of R spheres, blocks outermost and the orders of a block
+/// in chunks of [`ORDER_CHUNK`], so that a block's chunk is read from L1 by all the groups (a whole
+/// block, 69 kB at n_max = 268, would not fit; a whole table of 600 angles, 2.6 MB, not even L2); the
+/// coefficient rows of the whole batch (32 bytes per order and sphere) are filled once and stream from
+/// L2. W angles per kernel, a last ≤ WT with the narrower one.
+#[inline(always)]
+fn run_singles<M: MulAdd, const W: usize, const WT: usize, const R: usize>(
     coefficients: &[MieCoefficients],
     used: &[usize],
     table: &BatchTable,
@@ -320,99 +526,152 @@ fn run<M: MulAdd, const W: usize, const RS: usize, const RP: usize>(
     s1: &mut [Complex64],
     s2: &mut [Complex64],
 ) {
+    if table.single_blocks == 0 {
+        return;
+    }
+    fill_rows::<R>(coefficients, used, false, rows);
+    let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
+    for b in 0..table.single_blocks {
+        let block = table.block(table.pair_blocks + b);
+        let count = (table.singles.len() - b * PAD).min(PAD);
+        for (col, tail) in columns::<W, WT>(count) {
+            let at = b * PAD + col;
+            if tail {
+                singles_columns::<M, WT, R>(
+                    rows,
+                    used,
+                    block,
+                    col,
+                    at,
+                    table,
+                    &mut acc_tail,
+                    s1,
+                    s2,
+                );
+            } else {
+                singles_columns::<M, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
+            }
+        }
+    }
+}
+
+/// As [`run_singles`], for the pairs.
+#[inline(always)]
+fn run_pairs<M: MulAdd, const W: usize, const WT: usize, const R: usize>(
+    coefficients: &[MieCoefficients],
+    used: &[usize],
+    table: &BatchTable,
+    rows: &mut Vec<Row>,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    if table.pair_blocks == 0 {
+        return;
+    }
+    fill_rows::<R>(coefficients, used, true, rows);
+    let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
+    for b in 0..table.pair_blocks {
+        let block = table.block(b);
+        let count = (table.pairs.len() - b * PAD).min(PAD);
+        for (col, tail) in columns::<W, WT>(count) {
+            let at = b * PAD + col;
+            if tail {
+                pairs_columns::<M, WT, R>(rows, used, block, col, at, table, &mut acc_tail, s1, s2);
+            } else {
+                pairs_columns::<M, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
+            }
+        }
+    }
+}
+
+/// The poles in closed form (BH 4.48), as in `amplitudes::poles`.
+fn poles(
+    coefficients: &[MieCoefficients],
+    used: &[usize],
+    table: &BatchTable,
+    s1: &mut [Complex64],
+    s2: &mut [Complex64],
+) {
+    if table.forward.is_empty() && table.backward.is_empty() {
+        return;
+    }
     let a = table.angles;
-    let subs = PAD / W;
-    // Singles.
-    for (g, (group, gu)) in coefficients.chunks(RS).zip(used.chunks(RS)).enumerate() {
-        let terms = gu.iter().copied().max().unwrap_or(0);
-        fill_rows::<RS>(group, gu, terms, rows);
-        for b in 0..table.single_blocks {
-            let block = table.block(table.pair_blocks + b);
-            for sub in 0..subs {
-                let s = singles_kernel::<M, W, RS>(rows, terms, &block[sub * W..]);
-                for (r, sr) in s.iter().enumerate().take(group.len()) {
-                    let base = (g * RS + r) * a;
-                    let at = b * PAD + sub * W;
-                    for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
-                        s1[base + i] = Complex64::new(sr[0][j], sr[1][j]);
-                        s2[base + i] = Complex64::new(sr[2][j], sr[3][j]);
-                    }
-                }
-            }
+    for (k, (c, &u)) in coefficients.iter().zip(used).enumerate() {
+        let (mut fwd, mut back) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        for (i, (an, bn)) in c.a().iter().zip(c.b()).take(u).enumerate() {
+            let w = 0.5 * (2 * i + 3) as f64;
+            let sigma = if i % 2 == 0 { 1.0 } else { -1.0 };
+            fwd += w * (an + bn);
+            back += w * sigma * (an - bn);
         }
-    }
-    // Pairs.
-    if table.pair_blocks > 0 {
-        for (g, (group, gu)) in coefficients.chunks(RP).zip(used.chunks(RP)).enumerate() {
-            let terms = gu.iter().copied().max().unwrap_or(0);
-            fill_rows::<RP>(group, gu, terms, rows);
-            for b in 0..table.pair_blocks {
-                let block = table.block(b);
-                for sub in 0..subs {
-                    let s = pairs_kernel::<M, W, RP>(rows, terms, &block[sub * W..]);
-                    for (r, sr) in s.iter().enumerate().take(group.len()) {
-                        let base = (g * RP + r) * a;
-                        let at = b * PAD + sub * W;
-                        for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
-                            s1[base + lo] = Complex64::new(sr[0][j], sr[1][j]);
-                            s2[base + lo] = Complex64::new(sr[2][j], sr[3][j]);
-                            s1[base + hi] = Complex64::new(sr[4][j], sr[5][j]);
-                            s2[base + hi] = Complex64::new(sr[6][j], sr[7][j]);
-                        }
-                    }
-                }
-            }
+        for &i in &table.forward {
+            s1[k * a + i] = fwd;
+            s2[k * a + i] = fwd;
         }
-    }
-    // The poles in closed form (BH 4.48), as in `amplitudes::poles`.
-    if !table.forward.is_empty() || !table.backward.is_empty() {
-        for (k, (c, &u)) in coefficients.iter().zip(used).enumerate() {
-            let (mut fwd, mut back) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-            for (i, (an, bn)) in c.a().iter().zip(c.b()).take(u).enumerate() {
-                let w = 0.5 * (2 * i + 3) as f64;
-                let sigma = if i % 2 == 0 { 1.0 } else { -1.0 };
-                fwd += w * (an + bn);
-                back += w * sigma * (an - bn);
-            }
-            for &i in &table.forward {
-                s1[k * a + i] = fwd;
-                s2[k * a + i] = fwd;
-            }
-            for &i in &table.backward {
-                s1[k * a + i] = back;
-                s2[k * a + i] = -back;
-            }
+        for &i in &table.backward {
+            s1[k * a + i] = back;
+            s2[k * a + i] = -back;
         }
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn run_avx512(
-    c: &[MieCoefficients],
-    u: &[usize],
-    t: &BatchTable,
-    rows: &mut Vec<Row>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    // 32 vector registers: 5 × 4 (singles) or 3 × 8 (pairs) accumulators, π, τ and broadcasts.
-    run::<Fused, 8, 5, 3>(c, u, t, rows, s1, s2)
+/// One build's kernel shapes: singles W angles (tail WT) × R spheres, pairs the same with the P
+/// constants.
+macro_rules! build {
+    ($(#[$attr:meta])* $name:ident, $m:ty, $ws:literal, $wst:literal, $rs:literal, $wp:literal, $wpt:literal, $rp:literal) => {
+        $(#[$attr])*
+        fn $name(
+            c: &[MieCoefficients],
+            u: &[usize],
+            t: &BatchTable,
+            rows: &mut Vec<Row>,
+            s1: &mut [Complex64],
+            s2: &mut [Complex64],
+        ) {
+            run_singles::<$m, $ws, $wst, $rs>(c, u, t, rows, s1, s2);
+            run_pairs::<$m, $wp, $wpt, $rp>(c, u, t, rows, s1, s2);
+            poles(c, u, t, s1, s2);
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn run_avx2(
-    c: &[MieCoefficients],
-    u: &[usize],
-    t: &BatchTable,
-    rows: &mut Vec<Row>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    // 16 vector registers: 3 × 4 or 1 × 8 accumulators.
-    run::<Fused, 4, 3, 1>(c, u, t, rows, s1, s2)
-}
+// AVX-512, 32 vector registers. Singles: 16 angles (2 registers) × 3 spheres = 24 accumulators, 4
+// table registers; per order 24 FMAs against 4 table loads and 12 coefficient broadcasts (folded
+// into the FMAs), 0.67 loads per FMA; a last block's ≤ 8 angles take the one-register kernel. Pairs:
+// 8 angles × 3 spheres = 24 accumulators, 24 FMAs against 2 + 12 loads. Measured on one panel
+// (BENCHMARKS.md §2; and alone, on L1-resident data): singles 16 × 3 ahead of 8 × 5, 8 × 6 and
+// 16 × 2; pairs 8 × 3 a little ahead of 16 × 1 and 8 × 2.
+build!(
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    run_avx512,
+    Fused,
+    16,
+    8,
+    3,
+    8,
+    8,
+    3
+);
+
+// AVX2, 16 vector registers: 8 angles (2 registers) × 1 sphere = 8 accumulators, 4 table registers,
+// 8 FMAs against 4 + 4 loads (singles); 4 angles × 1 sphere = 8 accumulators (pairs). Not timed here
+// (this machine runs the AVX-512 build); the tests check its values.
+build!(
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    run_avx2,
+    Fused,
+    8,
+    4,
+    1,
+    4,
+    4,
+    1
+);
+
+// The baseline build (SSE2): two angles per register.
+build!(run_plain, Plain, 2, 2, 3, 2, 2, 1);
 
 fn dispatch(
     c: &[MieCoefficients],
@@ -436,26 +695,98 @@ fn dispatch(
             return unsafe { run_avx2(c, u, t, rows, s1, s2) };
         }
     }
-    run::<Plain, 2, 3, 1>(c, u, t, rows, s1, s2)
-}
-
-/// The baseline build alone, for the test that compares it with the vector builds.
-#[cfg(test)]
-fn run_baseline(
-    c: &[MieCoefficients],
-    u: &[usize],
-    t: &BatchTable,
-    rows: &mut Vec<Row>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    run::<Plain, 2, 3, 1>(c, u, t, rows, s1, s2)
+    run_plain(c, u, t, rows, s1, s2)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mie::{Mie, max_terms};
+
+    type Build = fn(
+        &[MieCoefficients],
+        &[usize],
+        &BatchTable,
+        &mut Vec<Row>,
+        &mut [Complex64],
+        &mut [Complex64],
+    );
+
+    /// Every build this machine runs, by name: the baseline always, AVX2 and AVX-512 where detected.
+    fn builds() -> Vec<(&'static str, Build)> {
+        #[allow(unused_mut)]
+        let mut b: Vec<(&'static str, Build)> = vec![("baseline", run_plain)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                // SAFETY: the features the build is compiled for were detected at run time.
+                b.push(("avx2", |c, u, t, r, s1, s2| unsafe {
+                    run_avx2(c, u, t, r, s1, s2)
+                }));
+            }
+            if has!("avx512f") && has!("fma") {
+                // SAFETY: as above.
+                b.push(("avx512", |c, u, t, r, s1, s2| unsafe {
+                    run_avx512(c, u, t, r, s1, s2)
+                }));
+            }
+        }
+        b
+    }
+
+    /// Checks every build against the one-sphere recurrence for spheres `xs` at `deg`, to 1e-12 of
+    /// |S1(first angle)|; and `evaluate` (the dispatched build) as well.
+    fn check_every_build(deg: &[f64], xs: &[f64], n_max: usize) {
+        let angles = AngleSet::from_degrees(deg).unwrap();
+        let table = BatchTable::new(&angles, n_max, 1 << 30).unwrap();
+        let m = Complex64::new(1.33, 1e-4);
+        let mut one = Mie::new();
+        let a = angles.len();
+        let count = xs.len();
+        let mut batch = BatchEvaluator::new();
+        let (mut e1, mut e2) = (
+            vec![Complex64::default(); count * a],
+            vec![Complex64::default(); count * a],
+        );
+        batch.evaluate(xs, m, &table, &mut e1, &mut e2).unwrap();
+        let coefficients: Vec<MieCoefficients> = batch.coefficients().to_vec();
+        let used: Vec<usize> = coefficients.iter().map(|c| c.terms()).collect();
+        let mut results = vec![("evaluate", e1, e2)];
+        for (name, build) in builds() {
+            // NaN first, so that an angle a build leaves unwritten fails.
+            let mut b1 = vec![Complex64::new(f64::NAN, 0.0); count * a];
+            let mut b2 = b1.clone();
+            build(
+                &coefficients,
+                &used,
+                &table,
+                &mut Vec::new(),
+                &mut b1,
+                &mut b2,
+            );
+            results.push((name, b1, b2));
+        }
+        let (mut r1, mut r2) = (vec![Complex64::default(); a], vec![Complex64::default(); a]);
+        for (k, &x) in xs.iter().enumerate() {
+            one.evaluate(x, m, &angles, &mut r1, &mut r2).unwrap();
+            let scale = r1[0].norm();
+            for (name, b1, b2) in &results {
+                for i in 0..a {
+                    for (got, want, what) in
+                        [(b1[k * a + i], r1[i], "S1"), (b2[k * a + i], r2[i], "S2")]
+                    {
+                        assert!(
+                            (got - want).norm() < 1e-12 * scale,
+                            "{name}: x={x} {what} at {}° ({} angles): {got} vs {want}",
+                            deg[i],
+                            a
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     /// Every sphere of a batch gets the S1, S2 of the one-sphere recurrence, at pairs, singles and
     /// both poles, in every build; batches of any length (not a multiple of the blocking).
@@ -467,51 +798,38 @@ mod tests {
             .collect();
         let angles = AngleSet::from_degrees(&deg).unwrap();
         assert!(!angles.pairs.is_empty() && !angles.singles.is_empty());
-        let table = BatchTable::new(&angles, max_terms(300.0), 1 << 30).unwrap();
-        let m = Complex64::new(1.33, 1e-4);
-        let mut one = Mie::new();
-        let a = angles.len();
-        for count in [1usize, 4, 7, 16] {
+        for count in [1usize, 2, 4, 7, 16] {
             let xs: Vec<f64> = (0..count).map(|i| 0.7 + 19.3 * i as f64).collect();
-            let mut b1 = vec![Complex64::default(); count * a];
-            let mut b2 = b1.clone();
-            let mut c1 = b1.clone();
-            let mut c2 = b1.clone();
-            let mut batch = BatchEvaluator::new();
-            batch.evaluate(&xs, m, &table, &mut b1, &mut b2).unwrap();
-            let coefficients: Vec<MieCoefficients> = batch.coefficients[..count].to_vec();
-            let used: Vec<usize> = coefficients.iter().map(|c| c.terms()).collect();
-            run_baseline(
-                &coefficients,
-                &used,
-                &table,
-                &mut Vec::new(),
-                &mut c1,
-                &mut c2,
-            );
-            let (mut r1, mut r2) = (vec![Complex64::default(); a], vec![Complex64::default(); a]);
-            for (k, &x) in xs.iter().enumerate() {
-                one.evaluate(x, m, &angles, &mut r1, &mut r2).unwrap();
-                let scale = r1[0].norm();
-                for i in 0..a {
-                    for (got, what) in [(b1[k * a + i], "S1"), (c1[k * a + i], "S1 baseline")] {
-                        assert!(
-                            (got - r1[i]).norm() < 1e-12 * scale,
-                            "x={x} {what} at {}°: {got} vs {}",
-                            deg[i],
-                            r1[i]
-                        );
-                    }
-                    for (got, what) in [(b2[k * a + i], "S2"), (c2[k * a + i], "S2 baseline")] {
-                        assert!(
-                            (got - r2[i]).norm() < 1e-12 * scale,
-                            "x={x} {what} at {}°: {got} vs {}",
-                            deg[i],
-                            r2[i]
-                        );
-                    }
-                }
+            check_every_build(&deg, &xs, max_terms(300.0));
+        }
+    }
+
+    /// Angle counts around the blocking (a block holds 16; the AVX-512 kernels take 16 or a last 8,
+    /// AVX2 8 or 4, the baseline 2): pairs and singles 1, 3, 8, 9, 15, 16, 17, 25, 40 each, with
+    /// spheres of odd and even term counts so that the pairs kernel's last order pair is half empty.
+    #[test]
+    fn blocking_tails_match_the_one_sphere_recurrence() {
+        for count in [1usize, 3, 8, 9, 15, 16, 17, 25, 40] {
+            // `count` pairs θ, 180° − θ in 1°–89° and `count` singles in 91°–135° (none mirrored).
+            let mut deg = Vec::new();
+            for i in 0..count {
+                let t = 1.0 + 88.0 * i as f64 / count as f64;
+                deg.extend([t, 180.0 - t]);
             }
+            deg.extend((0..count).map(|i| 91.0 + 44.0 * i as f64 / count as f64));
+            let angles = AngleSet::from_degrees(&deg).unwrap();
+            assert_eq!((angles.pairs.len(), angles.singles.len()), (count, count));
+            let xs = [0.3, 1.0, 12.0, 40.0, 43.0];
+            let terms: Vec<usize> = xs
+                .iter()
+                .map(|&x| {
+                    MieCoefficients::new(x, Complex64::new(1.33, 1e-4))
+                        .unwrap()
+                        .terms()
+                })
+                .collect();
+            assert!(terms.iter().any(|t| t % 2 == 1) && terms.iter().any(|t| t % 2 == 0));
+            check_every_build(&deg, &xs, max_terms(43.0));
         }
     }
 
