@@ -444,141 +444,141 @@ fn store_pairs<const W: usize, const R: usize>(
 /// for 600 angles, streamed from L3 for every group.)
 const ORDER_CHUNK: usize = 64;
 
+/// The two kinds of column a block holds: their kernel, its sums and where they are stored.
+trait Kind<M: MulAdd, const W: usize, const R: usize> {
+    /// A kernel's sums for its R spheres.
+    type Acc: Copy;
+    const ZERO: Self::Acc;
+    /// Whether the rows hold an even number of orders (the pairs kernel takes them by two).
+    const EVEN: bool;
+    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc;
+    #[allow(clippy::too_many_arguments)]
+    fn store(
+        s: &Self::Acc,
+        len: usize,
+        g: usize,
+        at: usize,
+        table: &BatchTable,
+        s1: &mut [Complex64],
+        s2: &mut [Complex64],
+    );
+}
+
+/// Angles without a mirrored partner: [`singles_kernel`].
+struct Singles;
+/// Pairs θ, 180° − θ: [`pairs_kernel`].
+struct Pairs;
+
+impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
+    type Acc = [[[f64; W]; 4]; R];
+    const ZERO: Self::Acc = [[[0.0; W]; 4]; R];
+    const EVEN: bool = false;
+    #[inline(always)]
+    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc {
+        singles_kernel::<M, W, R>(rows, terms, block, s)
+    }
+    #[inline(always)]
+    fn store(
+        s: &Self::Acc,
+        len: usize,
+        g: usize,
+        at: usize,
+        table: &BatchTable,
+        s1: &mut [Complex64],
+        s2: &mut [Complex64],
+    ) {
+        store_singles(s, len, g, at, table, s1, s2)
+    }
+}
+
+impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
+    type Acc = [[[f64; W]; 8]; R];
+    const ZERO: Self::Acc = [[[0.0; W]; 8]; R];
+    const EVEN: bool = true;
+    #[inline(always)]
+    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc {
+        pairs_kernel::<M, W, R>(rows, terms, block, s)
+    }
+    #[inline(always)]
+    fn store(
+        s: &Self::Acc,
+        len: usize,
+        g: usize,
+        at: usize,
+        table: &BatchTable,
+        s1: &mut [Complex64],
+        s2: &mut [Complex64],
+    ) {
+        store_pairs(s, len, g, at, table, s1, s2)
+    }
+}
+
 /// One column run (W angles from `col`) of one block against every group of R spheres: order
-/// chunks outermost, groups inside, then the sums stored.
+/// chunks outermost (even, for the pairs kernel), groups inside, then the sums stored.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn singles_columns<M: MulAdd, const W: usize, const R: usize>(
+fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
     rows: &[Row],
     used: &[usize],
     block: &[f64],
     col: usize,
     at: usize,
     table: &BatchTable,
-    acc: &mut Vec<[[[f64; W]; 4]; R]>,
+    acc: &mut Vec<K::Acc>,
     s1: &mut [Complex64],
     s2: &mut [Complex64],
 ) {
     acc.clear();
-    acc.resize(used.len().div_ceil(R), [[[0.0; W]; 4]; R]);
+    acc.resize(used.len().div_ceil(R), K::ZERO);
     let top = used.iter().copied().max().unwrap_or(0);
     for k0 in (0..top).step_by(ORDER_CHUNK) {
         let mut run = rows;
-        for ((_, _, terms, orders), a) in groups::<R>(used, false).zip(acc.iter_mut()) {
+        for ((_, _, terms, orders), a) in groups::<R>(used, K::EVEN).zip(acc.iter_mut()) {
             let (mine, rest) = run.split_at(orders * R);
             run = rest;
             if terms > k0 {
                 let n = (terms - k0).min(ORDER_CHUNK);
-                *a =
-                    singles_kernel::<M, W, R>(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
+                *a = K::kernel(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
             }
         }
     }
-    for ((g, len, _, _), a) in groups::<R>(used, false).zip(acc.iter()) {
-        store_singles(a, len, g, at, table, s1, s2);
+    for ((g, len, _, _), a) in groups::<R>(used, K::EVEN).zip(acc.iter()) {
+        K::store(a, len, g, at, table, s1, s2);
     }
 }
 
-/// As [`singles_columns`], for the pairs (order chunks even, as the kernel takes orders by two).
+/// The blocks `first..first + blocks` (holding `count` angles of kind K) against every group of R
+/// spheres, blocks outermost and the orders of a block in chunks of [`ORDER_CHUNK`], so that a
+/// block's chunk is read from L1 by all the groups (a whole block, 69 kB at n_max = 268, would not
+/// fit; a whole table of 600 angles, 2.6 MB, not even L2); the coefficient rows of the whole batch
+/// (32 bytes per order and sphere) are filled once and stream from L2. W angles per kernel, a last
+/// ≤ WT with the narrower one.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn pairs_columns<M: MulAdd, const W: usize, const R: usize>(
-    rows: &[Row],
-    used: &[usize],
-    block: &[f64],
-    col: usize,
-    at: usize,
-    table: &BatchTable,
-    acc: &mut Vec<[[[f64; W]; 8]; R]>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    acc.clear();
-    acc.resize(used.len().div_ceil(R), [[[0.0; W]; 8]; R]);
-    let top = used.iter().copied().max().unwrap_or(0);
-    for k0 in (0..top).step_by(ORDER_CHUNK) {
-        let mut run = rows;
-        for ((_, _, terms, orders), a) in groups::<R>(used, true).zip(acc.iter_mut()) {
-            let (mine, rest) = run.split_at(orders * R);
-            run = rest;
-            if terms > k0 {
-                let n = (terms - k0).min(ORDER_CHUNK);
-                *a = pairs_kernel::<M, W, R>(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
-            }
-        }
-    }
-    for ((g, len, _, _), a) in groups::<R>(used, true).zip(acc.iter()) {
-        store_pairs(a, len, g, at, table, s1, s2);
-    }
-}
-
-/// Every singles block against every group of R spheres, blocks outermost and the orders of a block
-/// in chunks of [`ORDER_CHUNK`], so that a block's chunk is read from L1 by all the groups (a whole
-/// block, 69 kB at n_max = 268, would not fit; a whole table of 600 angles, 2.6 MB, not even L2); the
-/// coefficient rows of the whole batch (32 bytes per order and sphere) are filled once and stream from
-/// L2. W angles per kernel, a last ≤ WT with the narrower one.
-#[inline(always)]
-fn run_singles<M: MulAdd, const W: usize, const WT: usize, const R: usize>(
+fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     coefficients: &[MieCoefficients],
     used: &[usize],
     table: &BatchTable,
     rows: &mut Vec<Row>,
+    (first, blocks, count): (usize, usize, usize),
     s1: &mut [Complex64],
     s2: &mut [Complex64],
-) {
-    if table.single_blocks == 0 {
+) where
+    K: Kind<M, W, R> + Kind<M, WT, R>,
+{
+    if blocks == 0 {
         return;
     }
-    fill_rows::<R>(coefficients, used, false, rows);
+    fill_rows::<R>(coefficients, used, <K as Kind<M, W, R>>::EVEN, rows);
     let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
-    for b in 0..table.single_blocks {
-        let block = table.block(table.pair_blocks + b);
-        let count = (table.singles.len() - b * PAD).min(PAD);
-        for (col, tail) in columns::<W, WT>(count) {
+    for b in 0..blocks {
+        let block = table.block(first + b);
+        for (col, tail) in columns::<W, WT>((count - b * PAD).min(PAD)) {
             let at = b * PAD + col;
             if tail {
-                singles_columns::<M, WT, R>(
-                    rows,
-                    used,
-                    block,
-                    col,
-                    at,
-                    table,
-                    &mut acc_tail,
-                    s1,
-                    s2,
-                );
+                column_run::<M, K, WT, R>(rows, used, block, col, at, table, &mut acc_tail, s1, s2);
             } else {
-                singles_columns::<M, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
-            }
-        }
-    }
-}
-
-/// As [`run_singles`], for the pairs.
-#[inline(always)]
-fn run_pairs<M: MulAdd, const W: usize, const WT: usize, const R: usize>(
-    coefficients: &[MieCoefficients],
-    used: &[usize],
-    table: &BatchTable,
-    rows: &mut Vec<Row>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    if table.pair_blocks == 0 {
-        return;
-    }
-    fill_rows::<R>(coefficients, used, true, rows);
-    let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
-    for b in 0..table.pair_blocks {
-        let block = table.block(b);
-        let count = (table.pairs.len() - b * PAD).min(PAD);
-        for (col, tail) in columns::<W, WT>(count) {
-            let at = b * PAD + col;
-            if tail {
-                pairs_columns::<M, WT, R>(rows, used, block, col, at, table, &mut acc_tail, s1, s2);
-            } else {
-                pairs_columns::<M, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
+                column_run::<M, K, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
             }
         }
     }
@@ -628,8 +628,10 @@ macro_rules! build {
             s1: &mut [Complex64],
             s2: &mut [Complex64],
         ) {
-            run_singles::<$m, $ws, $wst, $rs>(c, u, t, rows, s1, s2);
-            run_pairs::<$m, $wp, $wpt, $rp>(c, u, t, rows, s1, s2);
+            let singles = (t.pair_blocks, t.single_blocks, t.singles.len());
+            run_kind::<$m, Singles, $ws, $wst, $rs>(c, u, t, rows, singles, s1, s2);
+            let pairs = (0, t.pair_blocks, t.pairs.len());
+            run_kind::<$m, Pairs, $wp, $wpt, $rp>(c, u, t, rows, pairs, s1, s2);
             poles(c, u, t, s1, s2);
         }
     };
