@@ -7,9 +7,9 @@
 //!   S₊ = S1 + S2 = Σ cₙ(aₙ + bₙ)(πₙ + τₙ),   S₋ = S1 − S2 = Σ cₙ(aₙ − bₙ)(πₙ − τₙ),
 //!
 //! they cost 2 (4 real FMAs, 8 flops), and S1 = (S₊ + S₋)/2, S2 = (S₊ − S₋)/2 once per angle at the
-//! end (the ½ is folded into the coefficients). The recurrence kernel of [`super::amplitudes`]
-//! recomputes πₙ, τₙ for every sphere; here πₙ ± τₙ are computed once per table ([`BatchTable`]) and
-//! every sphere pays only the 4 FMAs.
+//! end (the ½ is folded into the coefficients). The recurrence kernel of
+//! [`super::amplitudes`](mod@super::amplitudes) recomputes πₙ, τₙ for every sphere; here πₙ ± τₙ are
+//! computed once per table ([`BatchTable`]) and every sphere pays only the 4 FMAs.
 //!
 //! The kernel is a register-blocked matrix product: a vector of W angles times R spheres keeps its
 //! accumulators (S₊, S₋ re and im: 4 per sphere and register of angles) in registers while the
@@ -236,85 +236,6 @@ impl BatchEvaluator {
     }
 }
 
-/// Singles: W angles × R spheres, `rows[n·R + r]` the coefficients of sphere r at order n+1, `block`
-/// the block's table starting at column `col`; returns (S₊ re, im, S₋ re, im) per sphere. Iterators
-/// only in the loop: a bounds check there would make LLVM store the accumulators to memory at every
-/// order (measured: it then ran slower than the recurrence).
-#[inline(always)]
-fn singles_kernel<M: MulAdd, const W: usize, const R: usize>(
-    rows: &[Row],
-    terms: usize,
-    block: &[f64],
-    mut s: [[[f64; W]; 4]; R],
-) -> [[[f64; W]; 4]; R] {
-    for (tab, c) in block
-        .chunks_exact(2 * PAD)
-        .zip(rows.chunks_exact(R))
-        .take(terms)
-    {
-        let u: [f64; W] = std::array::from_fn(|j| tab[j]);
-        let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-        for (sr, cr) in s.iter_mut().zip(c) {
-            let [pr, pi, mr, mi] = *cr;
-            for j in 0..W {
-                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
-            }
-        }
-    }
-    s
-}
-
-/// Pairs: as [`singles_kernel`], with S₊, S₋ at −μ after those at +μ (8 per sphere); orders two at a
-/// time, n odd (σ = +1) then n + 1 (σ = −1), so `rows` holds an even number of orders.
-#[inline(always)]
-fn pairs_kernel<M: MulAdd, const W: usize, const R: usize>(
-    rows: &[Row],
-    terms: usize,
-    block: &[f64],
-    mut s: [[[f64; W]; 8]; R],
-) -> [[[f64; W]; 8]; R] {
-    for (tab, c) in block
-        .chunks_exact(4 * PAD)
-        .zip(rows.chunks_exact(2 * R))
-        .take(terms.div_ceil(2))
-    {
-        let u: [f64; W] = std::array::from_fn(|j| tab[j]);
-        let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-        for (sr, cr) in s.iter_mut().zip(&c[..R]) {
-            let [pr, pi, mr, mi] = *cr;
-            for j in 0..W {
-                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
-                sr[4][j] = M::ma(pr, v[j], sr[4][j]);
-                sr[5][j] = M::ma(pi, v[j], sr[5][j]);
-                sr[6][j] = M::ma(mr, u[j], sr[6][j]);
-                sr[7][j] = M::ma(mi, u[j], sr[7][j]);
-            }
-        }
-        let u: [f64; W] = std::array::from_fn(|j| tab[2 * PAD + j]);
-        let v: [f64; W] = std::array::from_fn(|j| tab[3 * PAD + j]);
-        for (sr, cr) in s.iter_mut().zip(&c[R..]) {
-            let [pr, pi, mr, mi] = *cr;
-            for j in 0..W {
-                sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                sr[3][j] = M::ma(mi, v[j], sr[3][j]);
-                sr[4][j] = M::ma(-pr, v[j], sr[4][j]);
-                sr[5][j] = M::ma(-pi, v[j], sr[5][j]);
-                sr[6][j] = M::ma(-mr, u[j], sr[6][j]);
-                sr[7][j] = M::ma(-mi, u[j], sr[7][j]);
-            }
-        }
-    }
-    s
-}
-
 /// Terms of `c` down to `cutoff` of the largest, past Wiscombe's count (all of them if `cutoff` is 0).
 fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
     if cutoff <= 0.0 {
@@ -395,48 +316,6 @@ fn columns<const W: usize, const WT: usize>(count: usize) -> impl Iterator<Item 
     })
 }
 
-/// Store a singles kernel's sums for sphere group `g` (of R) at the block's columns from `at`.
-fn store_singles<const W: usize, const R: usize>(
-    s: &[[[f64; W]; 4]; R],
-    group: usize,
-    g: usize,
-    at: usize,
-    table: &BatchTable,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    let a = table.angles;
-    for (r, sr) in s.iter().enumerate().take(group) {
-        let base = (g * R + r) * a;
-        for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
-            s1[base + i] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-            s2[base + i] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
-        }
-    }
-}
-
-/// As [`store_singles`], for a pairs kernel: +μ at the pair's first index, −μ at its second.
-fn store_pairs<const W: usize, const R: usize>(
-    s: &[[[f64; W]; 8]; R],
-    group: usize,
-    g: usize,
-    at: usize,
-    table: &BatchTable,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
-    let a = table.angles;
-    for (r, sr) in s.iter().enumerate().take(group) {
-        let base = (g * R + r) * a;
-        for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
-            s1[base + lo] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-            s2[base + lo] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
-            s1[base + hi] = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
-            s2[base + hi] = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
-        }
-    }
-}
-
 /// Orders per pass of the kernels over a block: a pass's table (ORDER_CHUNK × 256 bytes) stays in
 /// L1 while every group of spheres of the batch runs over it, the groups' partial sums waiting in
 /// `acc`. (On the angular_sums panel 32, 64, 128 and no chunking were within the noise of each other;
@@ -464,19 +343,42 @@ trait Kind<M: MulAdd, const W: usize, const R: usize> {
     );
 }
 
-/// Angles without a mirrored partner: [`singles_kernel`].
+/// Angles without a mirrored partner.
 struct Singles;
-/// Pairs θ, 180° − θ: [`pairs_kernel`].
+/// Pairs θ, 180° − θ.
 struct Pairs;
 
 impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
     type Acc = [[[f64; W]; 4]; R];
     const ZERO: Self::Acc = [[[0.0; W]; 4]; R];
     const EVEN: bool = false;
+    /// W angles × R spheres, `rows[n·R + r]` the coefficients of sphere r at order n+1, `block` the
+    /// block's table from the first of the W columns; adds to `s` (S₊ re, im, S₋ re, im) per sphere.
+    /// Iterators only in the loop: a bounds check there would make LLVM store the accumulators to
+    /// memory at every order (measured: it then ran slower than the recurrence).
     #[inline(always)]
-    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc {
-        singles_kernel::<M, W, R>(rows, terms, block, s)
+    fn kernel(rows: &[Row], terms: usize, block: &[f64], mut s: Self::Acc) -> Self::Acc {
+        for (tab, c) in block
+            .chunks_exact(2 * PAD)
+            .zip(rows.chunks_exact(R))
+            .take(terms)
+        {
+            let u: [f64; W] = std::array::from_fn(|j| tab[j]);
+            let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
+            for (sr, cr) in s.iter_mut().zip(c) {
+                let [pr, pi, mr, mi] = *cr;
+                for j in 0..W {
+                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                }
+            }
+        }
+        s
     }
+    /// S1 = S₊ + S₋, S2 = S₊ − S₋ (the ½ is in the rows) of the `len` spheres of group `g` at the
+    /// singles `at..at + W`.
     #[inline(always)]
     fn store(
         s: &Self::Acc,
@@ -487,7 +389,14 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
         s1: &mut [Complex64],
         s2: &mut [Complex64],
     ) {
-        store_singles(s, len, g, at, table, s1, s2)
+        let a = table.angles;
+        for (r, sr) in s.iter().enumerate().take(len) {
+            let base = (g * R + r) * a;
+            for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
+                s1[base + i] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+                s2[base + i] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+            }
+        }
     }
 }
 
@@ -495,10 +404,49 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
     type Acc = [[[f64; W]; 8]; R];
     const ZERO: Self::Acc = [[[0.0; W]; 8]; R];
     const EVEN: bool = true;
+    /// As the singles kernel, with S₊, S₋ at −μ after those at +μ (8 per sphere); orders two at a
+    /// time, n odd (σ = +1) then n + 1 (σ = −1), so `rows` holds an even number of orders.
     #[inline(always)]
-    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc {
-        pairs_kernel::<M, W, R>(rows, terms, block, s)
+    fn kernel(rows: &[Row], terms: usize, block: &[f64], mut s: Self::Acc) -> Self::Acc {
+        for (tab, c) in block
+            .chunks_exact(4 * PAD)
+            .zip(rows.chunks_exact(2 * R))
+            .take(terms.div_ceil(2))
+        {
+            let u: [f64; W] = std::array::from_fn(|j| tab[j]);
+            let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
+            for (sr, cr) in s.iter_mut().zip(&c[..R]) {
+                let [pr, pi, mr, mi] = *cr;
+                for j in 0..W {
+                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                    sr[4][j] = M::ma(pr, v[j], sr[4][j]);
+                    sr[5][j] = M::ma(pi, v[j], sr[5][j]);
+                    sr[6][j] = M::ma(mr, u[j], sr[6][j]);
+                    sr[7][j] = M::ma(mi, u[j], sr[7][j]);
+                }
+            }
+            let u: [f64; W] = std::array::from_fn(|j| tab[2 * PAD + j]);
+            let v: [f64; W] = std::array::from_fn(|j| tab[3 * PAD + j]);
+            for (sr, cr) in s.iter_mut().zip(&c[R..]) {
+                let [pr, pi, mr, mi] = *cr;
+                for j in 0..W {
+                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
+                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
+                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
+                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                    sr[4][j] = M::ma(-pr, v[j], sr[4][j]);
+                    sr[5][j] = M::ma(-pi, v[j], sr[5][j]);
+                    sr[6][j] = M::ma(-mr, u[j], sr[6][j]);
+                    sr[7][j] = M::ma(-mi, u[j], sr[7][j]);
+                }
+            }
+        }
+        s
     }
+    /// As for the singles: +μ at the pair's first index, −μ at its second.
     #[inline(always)]
     fn store(
         s: &Self::Acc,
@@ -509,7 +457,16 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
         s1: &mut [Complex64],
         s2: &mut [Complex64],
     ) {
-        store_pairs(s, len, g, at, table, s1, s2)
+        let a = table.angles;
+        for (r, sr) in s.iter().enumerate().take(len) {
+            let base = (g * R + r) * a;
+            for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
+                s1[base + lo] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+                s2[base + lo] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+                s1[base + hi] = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
+                s2[base + hi] = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
+            }
+        }
     }
 }
 
