@@ -22,7 +22,7 @@ use serde::Deserialize;
 pub const ENGINE_VERSION: &str = concat!(
     "glory-optics/",
     env!("CARGO_PKG_VERSION"),
-    "+gk15-sumabs-dx0.25-cut1e-9"
+    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-cheb"
 );
 
 /// Share of the tolerance allowed to the truncated tails of a distribution when its range is not

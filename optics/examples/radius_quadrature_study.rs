@@ -91,7 +91,10 @@ fn build(path: &str, tol: f64) {
         angles_deg: (0..601).map(|i| 150.0 + 0.05 * i as f64).collect(),
         tolerance: tol,
         max_panels: 400_000,
-        initial_panel_dx: INITIAL_PANEL_DX,
+        initial_panel_dx: std::env::var("GLORY_DX0")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(INITIAL_PANEL_DX),
     };
     let t = std::time::Instant::now();
     let proxy: usize = std::env::var("GLORY_PROXY")

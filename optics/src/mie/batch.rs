@@ -67,6 +67,8 @@ pub struct BatchTable {
     forward: Vec<usize>,
     backward: Vec<usize>,
     angles: usize,
+    /// ½cₙ = (2n+1)/(2n(n+1)) for n = 1…`n_max`, so that filling the rows takes no division.
+    half_c: Vec<f64>,
 }
 
 impl BatchTable {
@@ -127,6 +129,12 @@ impl BatchTable {
             forward: angles.forward.clone(),
             backward: angles.backward.clone(),
             angles: angles.len(),
+            half_c: (1..=n_max)
+                .map(|n| {
+                    let n = n as f64;
+                    (2.0 * n + 1.0) / (2.0 * n * (n + 1.0))
+                })
+                .collect(),
         })
     }
 
@@ -261,17 +269,20 @@ fn push_rows<const R: usize>(
     group: &[MieCoefficients],
     used: &[usize],
     orders: usize,
+    half_c: &[f64],
     rows: &mut Vec<Row>,
 ) {
     let start = rows.len();
     rows.resize(start + orders * R, [0.0; 4]);
     let run = &mut rows[start..];
     for (r, (c, &u)) in group.iter().zip(used).enumerate() {
-        for (i, (a, b)) in c.a().iter().zip(c.b()).take(u).enumerate() {
-            let n = (i + 1) as f64;
-            let half_cn = (2.0 * n + 1.0) / (2.0 * n * (n + 1.0));
-            let (p, m) = (half_cn * (a + b), half_cn * (a - b));
-            run[i * R + r] = [p.re, p.im, m.re, m.im];
+        for (row, ((a, b), &h)) in run[r..]
+            .iter_mut()
+            .step_by(R)
+            .zip(c.a().iter().zip(c.b()).zip(half_c).take(u))
+        {
+            let (p, m) = (h * (a + b), h * (a - b));
+            *row = [p.re, p.im, m.re, m.im];
         }
     }
 }
@@ -298,11 +309,18 @@ fn fill_rows<const R: usize>(
     coefficients: &[MieCoefficients],
     used: &[usize],
     even: bool,
+    half_c: &[f64],
     rows: &mut Vec<Row>,
 ) {
     rows.clear();
     for ((g, _, _, orders), group) in groups::<R>(used, even).zip(coefficients.chunks(R)) {
-        push_rows::<R>(group, &used[g * R..(g * R + group.len())], orders, rows);
+        push_rows::<R>(
+            group,
+            &used[g * R..(g * R + group.len())],
+            orders,
+            half_c,
+            rows,
+        );
     }
 }
 
@@ -531,7 +549,13 @@ fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     if blocks == 0 {
         return;
     }
-    fill_rows::<R>(coefficients, used, <K as Kind<M, W, R>>::EVEN, rows);
+    fill_rows::<R>(
+        coefficients,
+        used,
+        <K as Kind<M, W, R>>::EVEN,
+        &table.half_c,
+        rows,
+    );
     let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
     for b in 0..blocks {
         let block = table.block(first + b);
@@ -559,13 +583,21 @@ fn poles(
     }
     let a = table.angles;
     for (k, (c, &u)) in coefficients.iter().zip(used).enumerate() {
-        let (mut fwd, mut back) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-        for (i, (an, bn)) in c.a().iter().zip(c.b()).take(u).enumerate() {
-            let w = 0.5 * (2 * i + 3) as f64;
-            let sigma = if i % 2 == 0 { 1.0 } else { -1.0 };
-            fwd += w * (an + bn);
-            back += w * sigma * (an - bn);
+        // Odd and even orders in separate sums (σ = +1, −1), so that the additions do not wait on
+        // each other.
+        let zero = Complex64::new(0.0, 0.0);
+        let (mut fwd, mut odd, mut even) = ([zero; 2], zero, zero);
+        let (ca, cb) = (&c.a()[..u], &c.b()[..u]);
+        for (i, (pa, pb)) in ca.chunks(2).zip(cb.chunks(2)).enumerate() {
+            let w = (2 * i) as f64 + 1.5;
+            fwd[0] += w * (pa[0] + pb[0]);
+            odd += w * (pa[0] - pb[0]);
+            if let (Some(a1), Some(b1)) = (pa.get(1), pb.get(1)) {
+                fwd[1] += (w + 1.0) * (a1 + b1);
+                even += (w + 1.0) * (a1 - b1);
+            }
         }
+        let (fwd, back) = (fwd[0] + fwd[1], odd - even);
         for &i in &table.forward {
             s1[k * a + i] = fwd;
             s2[k * a + i] = fwd;

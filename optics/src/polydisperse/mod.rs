@@ -60,14 +60,16 @@ use crate::OpticsError;
 use crate::distribution::{Moments, TruncatedDistribution};
 use crate::mie::{self, AngleSet, BatchEvaluator, BatchTable, Mie, MieCoefficients};
 
-/// Width, in size parameter, of the initial panels. On the glory slice at tolerance 1e-3 the radii
-/// needed were 117k (δx = 0.5), 107k (0.25), 102k (0.12), 121k (0.06) (BENCHMARKS.md §2): finer
-/// starts waste nodes where the integrand is smooth, coarser ones waste the bisected parents.
-pub const INITIAL_PANEL_DX: f64 = 0.25;
+/// Width, in size parameter, of the initial panels. On the glory slice at tolerance 1e-3, before the
+/// proxy stage, the radii needed were 117k (δx = 0.5), 107k (0.25), 102k (0.12), 121k (0.06): finer
+/// starts waste nodes where the integrand is smooth, coarser ones waste the bisected parents. With
+/// the proxy stage parents are cheap and what counts is the full-angle work: 3.48e9 term×angle×radius
+/// at δx = 0.5 against 3.79e9 at 0.25 and 4.46e9 at 0.125 (BENCHMARKS.md §2).
+pub const INITIAL_PANEL_DX: f64 = 0.5;
 /// Angles of the proxy stage: a request with at least twice as many first refines its radius panels
 /// on this many of its angles (every radius then costs its coefficients and a few sums), and only the
 /// panels that stage ends with are evaluated at every angle and refined further (BENCHMARKS.md §2).
-pub const PROXY_ANGLES: usize = 48;
+pub const PROXY_ANGLES: usize = 24;
 /// Smallest tolerance a table may ask for.
 pub const TOLERANCE_MIN: f64 = 1e-6;
 /// Largest tolerance a table may ask for.
