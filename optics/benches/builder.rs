@@ -4,11 +4,17 @@
 //!
 //! Before the criterion timings it prints, for each method and setting, the time of one build, the
 //! radii and (term × angle × radius) work, and its P11 error against a reference (glory at tolerance
-//! 1e-4): max over the 601 angles and at 180°. Both use the gamma's own tails (glory: cut where they
+//! 1e-5): max over the 601 angles and at 180°. glory runs with its default options, and without the
+//! proxy stage and the Chebyshev angle nodes ("one stage", every radius at every angle), and that
+//! with the per-radius recurrence instead of the batched sums. Both use the gamma's own tails (glory: cut where they
 //! carry < 1e-5; scatrs: its automatic range). `GLORY_BENCH_SLOW=1` adds scatrs at rtol 1e-4 and
 //! 1e-5 (about a minute each, one thread); `GLORY_BENCH_41=1` adds the 41-wavelength slice (glory
 //! at 1e-3, scatrs at rtol 1e-3 and, with `GLORY_BENCH_SLOW=1` too, at rtol 1e-5 on 2 of the 41
-//! wavelengths), with errors at 380 and 780 nm; `GLORY_BENCH_41=only` runs that part alone.
+//! wavelengths), with errors at 380 and 780 nm; `GLORY_BENCH_41=only` runs that part alone, and
+//! `GLORY_BENCH_41=scatrs-1e-5` scatrs at rtol 1e-5 on all 41 (about 25 minutes).
+//!
+//! With `GLORY_PYTHON` (a Python with miepython and numpy) it adds miepython's uniform average over
+//! 2000 radii (and 40 000 with `GLORY_BENCH_SLOW=1`), `benches/miepython_uniform.py`.
 //!
 //! `GLORY_BENCH_TOLS=1e-3` (a comma-separated list) picks glory's tolerances (default 1e-2,3e-3,1e-3).
 //! Each row gives wall and CPU seconds (all threads): on a machine shared with other builds, the CPU
@@ -19,7 +25,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use glory_optics::distribution::Distribution;
 use glory_optics::polydisperse::{
-    AngularKernel, INITIAL_PANEL_DX, IndexModel, SizeAveragedTable, TableRequest, build_with_kernel,
+    AngularKernel, BuildOptions, INITIAL_PANEL_DX, IndexModel, SizeAveragedTable, TableRequest,
+    build_with_kernel, build_with_options,
 };
 use num_complex::Complex64;
 use std::time::Instant;
@@ -82,6 +89,43 @@ fn scatrs_p11(rtol: f64, wavelengths_nm: &[f64], index: IndexModel) -> Vec<Vec<f
         .collect()
 }
 
+/// P11 of the slice from `benches/miepython_uniform.py` with `count` uniform radii over glory's
+/// range, and the seconds it reports.
+fn miepython_uniform(python: &str, count: usize) -> (Vec<f64>, String) {
+    let dist = request(1e-3, vec![550.0], M).distribution;
+    let (r0, r1) = dist.range();
+    let dir = std::env::temp_dir().join(format!("glory-miepython-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (req, out) = (dir.join("req.json"), dir.join("out.json"));
+    let body = serde_json::json!({
+        "wavelength_nm": 550.0, "m": 1.333, "r_eff_um": 10.0, "v_eff": 0.1,
+        "r_min_um": r0, "r_max_um": r1, "angles_deg": angles(), "radii": count,
+    });
+    std::fs::write(&req, body.to_string()).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/miepython_uniform.py");
+    let status = std::process::Command::new(python)
+        .args([script.as_ref(), req.as_os_str(), out.as_os_str()])
+        .status()
+        .unwrap();
+    assert!(status.success(), "{script} failed");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let p11 = v["p11"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    (
+        p11,
+        format!(
+            "miepython {} own timer {:.2} s",
+            v["miepython"],
+            v["seconds"].as_f64().unwrap()
+        ),
+    )
+}
+
 /// CPU seconds (user + system, all threads) of this process so far, from /proc/self/stat (Linux;
 /// 0 elsewhere). On a machine shared with other builds the wall time of a 2-thread run suffers more
 /// than that of a 1-thread one, so the report gives both.
@@ -123,8 +167,8 @@ fn work(t: &SizeAveragedTable) -> (usize, f64) {
 }
 
 fn report() {
-    let reference = glory_p11(1e-4);
-    println!("glory slice, error against glory at tolerance 1e-4 (max over angles / at 180°):");
+    let reference = glory_p11(1e-5);
+    println!("glory slice, error against glory at tolerance 1e-5 (max over angles / at 180°):");
     let timed = |name: &str, f: &dyn Fn() -> (Vec<f64>, String)| {
         let (t, c) = (Instant::now(), cpu_seconds());
         let (p, extra) = f();
@@ -134,8 +178,8 @@ fn report() {
             "  {name:<40} {s:>7.2} s wall {c:>7.2} s CPU   max {w:.2e}   180° {b:.2e}   {extra}"
         );
     };
-    let glory_row = |tol: f64, kernel: AngularKernel| {
-        let t = glory(tol, kernel);
+    let glory_row = |tol: f64, options: BuildOptions| {
+        let t = build_with_options(&request(tol, vec![550.0], M), &options, &|_| {}).unwrap();
         let (radii, w) = work(&t);
         let extra = format!(
             "{radii} radii, {w:.3e} term×angle×radius, estimate {:.2e}",
@@ -151,16 +195,31 @@ fn report() {
                 .collect()
         })
         .unwrap_or_else(|| vec![1e-2, 3e-3, 1e-3]);
+    // The default; then without the proxy stage and the Chebyshev nodes (one stage, every angle,
+    // as before them); then also with the per-radius recurrence instead of the batched sums.
+    let one_stage = BuildOptions {
+        proxy_angles: 0,
+        angle_nodes: false,
+        ..BuildOptions::default()
+    };
+    let recurrence = BuildOptions {
+        kernel: AngularKernel::Recurrence,
+        ..one_stage
+    };
     for tol in tols {
-        for kernel in [AngularKernel::Batched, AngularKernel::Recurrence] {
-            timed(
-                &format!("glory tol {tol:e} {kernel:?} (2 threads)"),
-                &|| glory_row(tol, kernel),
-            );
-        }
-        timed(&format!("glory tol {tol:e} Batched (1 thread)"), &|| {
-            one_thread(|| glory_row(tol, AngularKernel::Batched))
+        timed(&format!("glory tol {tol:e} (2 threads)"), &|| {
+            glory_row(tol, BuildOptions::default())
         });
+        timed(&format!("glory tol {tol:e} (1 thread)"), &|| {
+            one_thread(|| glory_row(tol, BuildOptions::default()))
+        });
+        timed(&format!("glory tol {tol:e} one stage (2 threads)"), &|| {
+            glory_row(tol, one_stage)
+        });
+        timed(
+            &format!("glory tol {tol:e} one stage, recurrence (2 thr)"),
+            &|| glory_row(tol, recurrence),
+        );
     }
     let slow = std::env::var("GLORY_BENCH_SLOW").is_ok();
     let mut rtols = vec![1e-3];
@@ -172,6 +231,19 @@ fn report() {
             let p = one_thread(|| scatrs_p11(rtol, &[550.0], M));
             (p[0].clone(), String::new())
         });
+    }
+    // miepython's uniform average (GLORY_PYTHON with miepython; its own timer, which leaves out
+    // numba's compilation; the row's wall and CPU columns include Python's start).
+    if let Ok(python) = std::env::var("GLORY_PYTHON") {
+        let mut counts = vec![2000];
+        if slow {
+            counts.push(40_000);
+        }
+        for n in counts {
+            timed(&format!("miepython uniform {n} radii (1 thread)"), &|| {
+                miepython_uniform(&python, n)
+            });
+        }
     }
     if std::env::var("GLORY_BENCH_41").is_ok() {
         report_41(slow);
