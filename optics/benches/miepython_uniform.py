@@ -3,7 +3,8 @@
 Reads the request JSON of tests/builder_vs_brute_force.py (argv[1]) and writes (argv[2])
 {"p11": [...], "seconds": s, "miepython": version}: the midpoint rule with `radii` uniform radii,
 computed by that script's `average` (one thread), and the time it took after a warm-up sphere
-(numba's compilation is not counted).
+(numba's compilation is not counted). miepython 3 compiles with numba only when
+MIEPYTHON_USE_JIT=1, which this script sets unless the caller chose otherwise.
 """
 
 import json
@@ -11,6 +12,7 @@ import os
 import sys
 import time
 
+os.environ.setdefault("MIEPYTHON_USE_JIT", "1")
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 from builder_vs_brute_force import average, miepython  # noqa: E402
 
@@ -24,7 +26,15 @@ def main():
     p11, _ = average(req, req["radii"])
     seconds = time.perf_counter() - t
     with open(sys.argv[2], "w") as f:
-        json.dump({"p11": p11, "seconds": seconds, "miepython": miepython.__version__}, f)
+        json.dump(
+            {
+                "p11": p11,
+                "seconds": seconds,
+                "miepython": miepython.__version__,
+                "jit": miepython.USE_JIT,
+            },
+            f,
+        )
 
 
 if __name__ == "__main__":

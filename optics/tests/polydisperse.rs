@@ -219,6 +219,10 @@ fn dense_angle_grids_are_interpolated_exactly() {
             );
         }
     }
+    // A grid whose map would exceed INTERPOLATION_MAX_BYTES is evaluated directly (200 000 angles
+    // over 0–180° would need about 1400 nodes: 2.2 GB of weights).
+    let huge: Vec<f64> = (0..200_000).map(|i| 180.0 * i as f64 / 199_999.0).collect();
+    assert!(AngleInterpolation::new(&huge, 400).unwrap().is_none());
     // A sparse grid is evaluated directly.
     assert!(
         AngleInterpolation::new(&[0.0, 30.0, 90.0, 150.0, 180.0], 400)

@@ -225,7 +225,7 @@ impl BatchEvaluator {
         }
         // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`).
         for (group, cs) in xs.chunks(LANES).zip(self.coefficients.chunks_mut(LANES)) {
-            compute_lanes(group, m, cs, &mut self.lanes)?;
+            compute_lanes(group, m, self.term_cutoff, cs, &mut self.lanes)?;
         }
         for (c, &x) in self.coefficients.iter().zip(xs) {
             if c.terms() > table.n_max {
@@ -242,7 +242,12 @@ impl BatchEvaluator {
         let coefficients = &self.coefficients[..xs.len()];
         self.used.clear();
         for c in coefficients {
-            self.used.push(trimmed_terms(c, self.term_cutoff));
+            // The lanes' count, or the same test on the stored terms for a sphere the scalar code
+            // recomputed.
+            let used = c
+                .sums
+                .map_or_else(|| trimmed_terms(c, self.term_cutoff), |s| s.trimmed);
+            self.used.push(used);
         }
         dispatch(coefficients, &self.used, table, &mut self.rows, s1, s2);
         Ok(coefficients)
@@ -583,6 +588,19 @@ fn poles(
     }
     let a = table.angles;
     for (k, (c, &u)) in coefficients.iter().zip(used).enumerate() {
+        if let Some(t) = c.sums.filter(|t| t.trimmed == u) {
+            // From the lanes: 2 S(0°) and −2 S1(180°) over the same terms.
+            let (fwd, back) = (0.5 * t.forward_trimmed, -0.5 * t.back_trimmed);
+            for &i in &table.forward {
+                s1[k * a + i] = fwd;
+                s2[k * a + i] = fwd;
+            }
+            for &i in &table.backward {
+                s1[k * a + i] = back;
+                s2[k * a + i] = -back;
+            }
+            continue;
+        }
         // Odd and even orders in separate sums (σ = +1, −1), so that the additions do not wait on
         // each other.
         let zero = Complex64::new(0.0, 0.0);

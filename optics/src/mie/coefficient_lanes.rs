@@ -21,7 +21,9 @@
 
 use num_complex::Complex64;
 
-use super::coefficients::{MieCoefficients, TERM_CUTOFF, check_domain, max_order, wiscombe_terms};
+use super::coefficients::{
+    MieCoefficients, TERM_CUTOFF, TermSums, check_domain, max_order, wiscombe_terms,
+};
 use super::logderiv;
 use crate::OpticsError;
 
@@ -44,9 +46,14 @@ pub struct LaneScratch {
 }
 
 /// Coefficients of the spheres `xs` (1…[`LANES`] of them) at relative index `m` into `out[..xs.len()]`.
+///
+/// `sum_cutoff` (≥ 0) is where the angular sums of `mie::batch` may stop: each sphere also records
+/// how many terms come before the first one past Wiscombe's count whose (2n+1)(|aₙ| + |bₙ|) is below
+/// `sum_cutoff` times the largest so far, and the forward and backward sums over those terms.
 pub fn compute_lanes(
     xs: &[f64],
     m: Complex64,
+    sum_cutoff: f64,
     out: &mut [MieCoefficients],
     scratch: &mut LaneScratch,
 ) -> Result<(), OpticsError> {
@@ -62,9 +69,10 @@ pub fn compute_lanes(
     }
     let x: V = std::array::from_fn(|l| xs[l.min(k - 1)]);
     let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
-    let sums = dispatch(&x, m, nmax, scratch);
+    let sums = dispatch(&x, m, nmax, sum_cutoff.max(0.0), scratch);
     for (l, o) in out.iter_mut().enumerate().take(k) {
-        let (terms, sca, abs, back, gsum) = sums[l];
+        let (terms, sca, abs, back, gsum) = sums[l].0;
+        let (trimmed, forward_trimmed, back_trimmed) = sums[l].1;
         o.x = x[l];
         o.m = m;
         o.a.clear();
@@ -78,7 +86,14 @@ pub fn compute_lanes(
         o.sca_sum = sca;
         o.abs_sum = abs;
         finite &= back.is_finite() && gsum.is_finite();
-        o.sums = Some((back, gsum));
+        finite &= forward_trimmed.is_finite() && back_trimmed.is_finite();
+        o.sums = Some(TermSums {
+            back,
+            g: gsum,
+            trimmed: trimmed.min(terms),
+            forward_trimmed,
+            back_trimmed,
+        });
         if !finite {
             o.compute(x[l], m)?;
         }
@@ -86,8 +101,12 @@ pub fn compute_lanes(
     Ok(())
 }
 
-/// (terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts), backward sum, g sum) per lane.
-type Sums = [(usize, f64, f64, Complex64, f64); LANES];
+/// ((terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts), backward sum, g sum), (trimmed
+/// terms, forward and backward sums over them)) per lane.
+type Sums = [(
+    (usize, f64, f64, Complex64, f64),
+    (usize, Complex64, Complex64),
+); LANES];
 
 /// Eₙ(z) and Eₙ(x) at order `n` for every lane from the continued fraction of `logderiv`
 /// (Lentz 1976 eq. 5, modified Lentz method), all lanes stepping together until every one has
@@ -155,7 +174,7 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
 }
 
 #[inline(always)]
-fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
     let rows = nmax + 1;
     for v in [
         &mut s.e_mx_re,
@@ -229,6 +248,11 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
     // the previous order's coefficients for its cross terms.
     let (mut back_re, mut back_im, mut gsum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
     let (mut pa_re, mut pa_im, mut pb_re, mut pb_im) =
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    // The same test at the angular sums' cutoff, and the poles' sums over the terms it keeps.
+    let mut trim = [0.0; LANES];
+    let mut trim_live = [1.0; LANES];
+    let (mut f_re, mut f_im, mut t_re, mut t_im) =
         ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for n in 1..=nmax {
         let nf = n as f64;
@@ -309,6 +333,22 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
             pa_im[l] = a_i;
             pb_re[l] = b_r;
             pb_im[l] = b_i;
+            let cut_here = nf > nw[l] && size < cut * biggest[l];
+            trim_live[l] = if cut_here { 0.0 } else { trim_live[l] };
+            let keep = trim_live[l] != 0.0 && on;
+            trim[l] += if keep { 1.0 } else { 0.0 };
+            f_re[l] = if keep {
+                f_re[l] + w2 * (a_r + b_r)
+            } else {
+                f_re[l]
+            };
+            f_im[l] = if keep {
+                f_im[l] + w2 * (a_i + b_i)
+            } else {
+                f_im[l]
+            };
+            t_re[l] = if keep { t_re[l] + add_br } else { t_re[l] };
+            t_im[l] = if keep { t_im[l] + add_bi } else { t_im[l] };
         }
         s.a_re[n] = ar;
         s.a_im[n] = ai;
@@ -320,11 +360,18 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
     }
     std::array::from_fn(|l| {
         (
-            terms[l] as usize,
-            sca[l],
-            abs[l],
-            Complex64::new(back_re[l], back_im[l]),
-            gsum[l],
+            (
+                terms[l] as usize,
+                sca[l],
+                abs[l],
+                Complex64::new(back_re[l], back_im[l]),
+                gsum[l],
+            ),
+            (
+                trim[l] as usize,
+                Complex64::new(f_re[l], f_im[l]),
+                Complex64::new(t_re[l], t_im[l]),
+            ),
         )
     })
 }
@@ -346,32 +393,32 @@ fn coefficient(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn lanes_avx512(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
-    lanes_body(x, m, nmax, s)
+fn lanes_avx512(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
+    lanes_body(x, m, nmax, cut, s)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn lanes_avx2(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
-    lanes_body(x, m, nmax, s)
+fn lanes_avx2(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
+    lanes_body(x, m, nmax, cut, s)
 }
 
-fn dispatch(x: &V, m: Complex64, nmax: usize, s: &mut LaneScratch) -> Sums {
+fn dispatch(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { lanes_avx512(x, m, nmax, s) };
+            return unsafe { lanes_avx512(x, m, nmax, cut, s) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { lanes_avx2(x, m, nmax, s) };
+            return unsafe { lanes_avx2(x, m, nmax, cut, s) };
         }
     }
-    lanes_body(x, m, nmax, s)
+    lanes_body(x, m, nmax, cut, s)
 }
 
 #[cfg(test)]
@@ -404,7 +451,7 @@ mod tests {
         let mut out = vec![MieCoefficients::default(); LANES];
         for m in ms {
             for xs in &groups {
-                compute_lanes(xs, m, &mut out, &mut scratch).unwrap();
+                compute_lanes(xs, m, 0.0, &mut out, &mut scratch).unwrap();
                 for (l, &x) in xs.iter().enumerate() {
                     let one = MieCoefficients::new(x, m).unwrap();
                     let got = &out[l];
@@ -444,14 +491,48 @@ mod tests {
         }
     }
 
+    /// The lanes' count of terms for the angular sums is the rule of `mie::batch` (first term past
+    /// Wiscombe's count below the cutoff times the largest), and the poles' sums are over those terms.
+    #[test]
+    fn trimmed_counts_and_pole_sums_follow_the_cutoff() {
+        let xs: Vec<f64> = (0..8).map(|i| 20.0 + 47.3 * i as f64).collect();
+        let m = Complex64::new(1.333, 1e-9);
+        let mut out = vec![MieCoefficients::default(); LANES];
+        let mut scratch = LaneScratch::default();
+        for cut in [1e-12, 1e-6] {
+            compute_lanes(&xs, m, cut, &mut out, &mut scratch).unwrap();
+            for (c, &x) in out.iter().zip(&xs) {
+                let size =
+                    |i: usize| (2 * i + 3) as f64 * (c.a()[i].l1_norm() + c.b()[i].l1_norm());
+                let biggest = (0..c.terms()).map(size).fold(0.0, f64::max);
+                let nw = wiscombe_terms(x).min(c.terms());
+                let want = (nw..c.terms())
+                    .find(|&i| size(i) < cut * biggest)
+                    .unwrap_or(c.terms());
+                let t = c.sums.unwrap();
+                assert_eq!(t.trimmed, want, "x = {x}, cutoff {cut}");
+                assert!(t.trimmed < c.terms());
+                let (mut f, mut b) = (Complex64::default(), Complex64::default());
+                for i in 0..t.trimmed {
+                    let w = (2 * i + 3) as f64;
+                    let sign = if i % 2 == 0 { -w } else { w };
+                    f += w * (c.a()[i] + c.b()[i]);
+                    b += sign * (c.a()[i] - c.b()[i]);
+                }
+                assert!((t.forward_trimmed - f).norm() <= 1e-12 * f.norm());
+                assert!((t.back_trimmed - b).norm() <= 1e-12 * f.norm());
+            }
+        }
+    }
+
     #[test]
     fn bad_groups_are_refused() {
         let mut s = LaneScratch::default();
         let mut out = vec![MieCoefficients::default(); LANES + 1];
         let m = Complex64::new(1.33, 0.0);
-        assert!(compute_lanes(&[], m, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0; LANES + 1], m, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0, -1.0], m, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0], m, &mut [], &mut s).is_err());
+        assert!(compute_lanes(&[], m, 0.0, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0, -1.0], m, 0.0, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0], m, 0.0, &mut [], &mut s).is_err());
     }
 }

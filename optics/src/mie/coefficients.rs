@@ -106,6 +106,21 @@ fn coefficient(num: Complex64, chi: Complex64) -> (Complex64, f64) {
     }
 }
 
+/// Sums over the terms that `coefficient_lanes` forms while computing them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct TermSums {
+    /// Σ(2n+1)(−1)ⁿ(aₙ − bₙ) over every term (Qback).
+    pub back: Complex64,
+    /// The g sum of [`MieCoefficients::efficiencies`].
+    pub g: f64,
+    /// Terms before the first one past Wiscombe's count below the lanes' sum cutoff times the
+    /// largest (all of them with no cutoff): what the batched angular sums use.
+    pub trimmed: usize,
+    /// Σ(2n+1)(aₙ + bₙ) and Σ(2n+1)(−1)ⁿ(aₙ − bₙ) over the `trimmed` terms: 2 S(0°) and −2 S1(180°).
+    pub forward_trimmed: Complex64,
+    pub back_trimmed: Complex64,
+}
+
 /// The coefficients aₙ, bₙ (n = 1…N) of one sphere, with the buffers to compute the next one without
 /// allocating. Keep one per thread and call [`MieCoefficients::compute`] for each sphere.
 #[derive(Debug, Clone, Default)]
@@ -118,9 +133,8 @@ pub struct MieCoefficients {
     pub(super) sca_sum: f64,
     /// Σ(2n+1)(Re aₙ − |aₙ|² + Re bₙ − |bₙ|²)
     pub(super) abs_sum: f64,
-    /// Σ(2n+1)(−1)ⁿ(aₙ − bₙ) and the g sum of [`Self::efficiencies`], when the code that computed
-    /// the coefficients formed them already (`coefficient_lanes`).
-    pub(super) sums: Option<(Complex64, f64)>,
+    /// Sums the code that computed the coefficients formed on the way (`coefficient_lanes`).
+    pub(super) sums: Option<TermSums>,
     e_mx: Vec<Complex64>,
     e_x: Vec<f64>,
 }
@@ -236,7 +250,9 @@ impl MieCoefficients {
         let x2 = self.x * self.x;
         let qsca = 2.0 * self.sca_sum / x2;
         let qabs = 2.0 * self.abs_sum / x2;
-        let (back, gsum) = self.sums.unwrap_or_else(|| self.back_and_g_sums());
+        let (back, gsum) = self
+            .sums
+            .map_or_else(|| self.back_and_g_sums(), |s| (s.back, s.g));
         let g = if self.sca_sum > 0.0 {
             4.0 * gsum / (x2 * qsca)
         } else {

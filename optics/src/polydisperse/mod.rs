@@ -562,7 +562,8 @@ pub fn build_with_options(
 /// represent it to rounding, and barycentric interpolation (Berrut & Trefethen 2004, SIAM Rev. 46,
 /// 501, eq. 5.2 with the weights of the second-kind points) gives the requested angles; its Lebesgue
 /// constant is below 4 for C ≤ 10⁴. Used only where C is less than 0.8 × the number of distinct
-/// requested angles: dense grids such as 601 angles over 150–180° (C = 276 at x = 345).
+/// requested angles and the map fits [`INTERPOLATION_MAX_BYTES`]: dense grids such as 601 angles over
+/// 150–180° (C = 303 up to x = 343).
 #[derive(Debug, Clone)]
 pub struct AngleInterpolation {
     /// The nodes, degrees, both ends of the requested span included exactly.
@@ -575,6 +576,10 @@ pub struct AngleInterpolation {
     /// nodes and their Lagrange weights.
     local: Vec<(usize, [f64; LOCAL])>,
 }
+
+/// Largest map from nodes to requested angles [`AngleInterpolation`] builds (8 bytes per node and
+/// angle: 1.5 MB for 601 angles); beyond it the angles are evaluated directly.
+pub const INTERPOLATION_MAX_BYTES: usize = 64 << 20;
 
 /// Nodes of the local interpolation that carries each panel's error estimate to the requested
 /// angles: accurate to about 1e-4 of the estimate at the densest grids (the estimate needs no more),
@@ -592,7 +597,10 @@ impl AngleInterpolation {
         let half = 0.5 * (hi - lo).to_radians();
         let kl = 2.0 * n_max as f64 * half;
         let count = (kl + 12.0 * kl.cbrt() + 10.0).ceil() as usize;
-        if sorted.len() < 3 || count as f64 >= 0.8 * sorted.len() as f64 {
+        if sorted.len() < 3
+            || count as f64 >= 0.8 * sorted.len() as f64
+            || (count * degrees.len()).saturating_mul(8) > INTERPOLATION_MAX_BYTES
+        {
             return Ok(None);
         }
         let mid = 0.5 * (lo + hi);
