@@ -205,9 +205,11 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
     s.e_mx_im[nmax] = si;
     s.e_x[nmax] = sx;
     // Eₙ₋₁ = −1/((2n+1)/z + Eₙ) downward, both arguments (logderiv's recurrence).
+    // The running values stay in registers: reading them back from the arrays would put a
+    // store-to-load forwarding on the chain of divisions.
+    let (mut hi_re, mut hi_im, mut hi_x) = (sr, si, sx);
     for n in (1..=nmax).rev() {
         let c = 2.0 * n as f64 + 1.0;
-        let (hi_re, hi_im, hi_x) = (s.e_mx_re[n], s.e_mx_im[n], s.e_x[n]);
         let (mut lo_re, mut lo_im, mut lo_x) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
             let wr = c * iz_re[l] + hi_re[l];
@@ -221,6 +223,7 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
         s.e_mx_re[n - 1] = lo_re;
         s.e_mx_im[n - 1] = lo_im;
         s.e_x[n - 1] = lo_x;
+        (hi_re, hi_im, hi_x) = (lo_re, lo_im, lo_x);
     }
 
     let inv_m = m.inv();
