@@ -310,8 +310,9 @@ fn cheap(n: usize) -> Value {
     })
 }
 
-/// A table that takes seconds (21 × 51 at r_eff = 5 µm: 2.9 s on the 2-core machine when idle; at
-/// r_eff = 2 µm the faster builder finished it within the tests' 300 ms).
+/// A table that takes seconds (41 × 51 at r_eff = 5 µm: 2.6 s on the 2-core machine when idle; 21 ×
+/// 51 took 2.9 s before the builder's proxy stage and coefficient lanes and 1.3 s after them, and at
+/// r_eff = 2 µm an earlier builder finished within the tests' 300 ms).
 fn slow(n_wavelengths: usize, n_angles: usize) -> Value {
     json!({
         "distribution": "gamma:reff_um=5,veff=0.05",
@@ -419,7 +420,7 @@ async fn replicas_racing_on_one_new_table_leave_exactly_one_stored_entry() {
 async fn a_replica_killed_while_computing_leaves_no_partial_entry() {
     let _g = serial().await;
     let Some(d) = Deploy::up(&[]) else { return };
-    let body = slow(21, 51);
+    let body = slow(41, 51);
     let victim = d.replicas[0].clone();
     let http = d.http.clone();
     let b2 = body.clone();
@@ -584,7 +585,7 @@ async fn a_client_that_gives_up_does_not_cancel_the_computation_for_others() {
     let _g = serial().await;
     let Some(d) = Deploy::up(&[]) else { return };
     let r1 = d.replicas[0].clone();
-    let body = slow(21, 51);
+    let body = slow(41, 51);
     // Client 1 hangs up after 300 ms.
     let impatient = reqwest::Client::builder()
         .timeout(Duration::from_millis(300))
@@ -604,7 +605,7 @@ async fn a_client_that_gives_up_does_not_cancel_the_computation_for_others() {
     assert_eq!(d.metric(&r1, "glory_compute_failures_total").await, 0.0);
 
     // With nobody left waiting at all, the table is still finished and stored.
-    let body = slow(21, 41);
+    let body = slow(41, 41);
     let gave_up = impatient
         .post(format!("{r1}/v1/luts"))
         .json(&body)
