@@ -85,8 +85,17 @@ fn build(path: &str, tol: f64) {
             .unwrap()
             .truncate_default(1e-5)
             .unwrap(),
-        wavelengths_nm: vec![550.0],
-        index: IndexModel::Constant(Complex64::new(1.333, 0.0)),
+        // GLORY_WL=380,480,… : those wavelengths with water at 20 °C instead of the slice's 550 nm.
+        wavelengths_nm: std::env::var("GLORY_WL").map_or(vec![550.0], |v| {
+            v.split(',').map(|x| x.parse().expect("GLORY_WL")).collect()
+        }),
+        index: if std::env::var("GLORY_WL").is_ok() {
+            IndexModel::Water {
+                temperature_c: 20.0,
+            }
+        } else {
+            IndexModel::Constant(Complex64::new(1.333, 0.0))
+        },
         medium_index: 1.0,
         angles_deg: (0..601).map(|i| 150.0 + 0.05 * i as f64).collect(),
         tolerance: tol,
@@ -108,6 +117,9 @@ fn build(path: &str, tol: f64) {
     };
     let out = glory_optics::polydisperse::build_with_options(&req, &options, &|_| {}).unwrap();
     let w = &out.wavelengths[0];
+    let total_work: f64 = out.wavelengths.iter().map(|w| w.work).sum();
+    let total_radii: usize = out.wavelengths.iter().map(|w| w.radii).sum();
+    eprintln!("all wavelengths: {total_radii} radii, work {total_work:.3e}");
     let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     for v in w.p11.iter().chain([&w.csca_um2]) {
         f.write_all(&v.to_le_bytes()).unwrap();

@@ -486,37 +486,37 @@ pub fn build_with_options(
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<SizeAveragedTable, OpticsError> {
     req.validate()?;
-    let (_, r_max) = req.distribution.range();
+    let kernel = options.kernel;
+    let moments = req.distribution.moments()?;
     let l_min = req
         .wavelengths_nm
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
-    let n_max = mie::max_terms(mie::size_parameter(r_max * 1000.0, l_min, req.medium_index));
-    let interp = if options.angle_nodes {
-        AngleInterpolation::new(&req.angles_deg, n_max)?
-    } else {
-        None
-    };
-    let angles = match &interp {
-        Some(i) => AngleSet::from_degrees(&i.nodes_deg)?,
-        None => AngleSet::from_degrees(&req.angles_deg)?,
-    };
-    let kernel = options.kernel;
-    let proxy_angles = options.proxy_angles;
-    let moments = req.distribution.moments()?;
-    let table = batch_table(req, &angles, kernel)?;
-    let proxy_set = match proxy_degrees(&req.angles_deg, proxy_angles) {
+    let proxy_set = match proxy_degrees(&req.angles_deg, options.proxy_angles) {
         Some(d) if req.distribution.has_continuous() => Some(AngleSet::from_degrees(&d)?),
         _ => None,
     };
     let proxy_table = match &proxy_set {
-        Some(set) => batch_table(req, set, kernel)?,
+        Some(set) => batch_table(req, set, largest_order(req, l_min), kernel)?,
         None => None,
     };
     let nw = req.wavelengths_nm.len();
     let mut out = Vec::with_capacity(nw);
     for (iw, &l) in req.wavelengths_nm.iter().enumerate() {
+        // The angles each wavelength evaluates: Chebyshev nodes for its own largest order (fewer at
+        // the longer wavelengths), or the requested angles; πₙ ± τₙ tabulated for them.
+        let n_max = largest_order(req, l);
+        let interp = if options.angle_nodes {
+            AngleInterpolation::new(&req.angles_deg, n_max)?
+        } else {
+            None
+        };
+        let angles = match &interp {
+            Some(i) => AngleSet::from_degrees(&i.nodes_deg)?,
+            None => AngleSet::from_degrees(&req.angles_deg)?,
+        };
+        let table = batch_table(req, &angles, n_max, kernel)?;
         let wl = Wavelength {
             k: 2.0 * std::f64::consts::PI * req.medium_index / (l / 1000.0),
             dx0: req.initial_panel_dx,
@@ -549,6 +549,13 @@ pub fn build_with_options(
         moments,
         error_estimate,
     })
+}
+
+/// The highest order any radius of the request needs at vacuum wavelength `l` (nm): that of the
+/// largest droplet.
+fn largest_order(req: &TableRequest, l: f64) -> usize {
+    let (_, r_max) = req.distribution.range();
+    mie::max_terms(mie::size_parameter(r_max * 1000.0, l, req.medium_index))
 }
 
 /// Requested angles served from Chebyshev nodes in θ.
@@ -757,23 +764,18 @@ fn term_cutoff(tolerance: f64) -> f64 {
     1e-9 * tolerance
 }
 
-/// The πₙ, τₙ table shared by every radius and wavelength, if it fits [`BATCH_TABLE_MAX_BYTES`] and
-/// the distribution has a continuous part (atoms are evaluated one by one).
+/// The πₙ ± τₙ table of `angles` up to order `n_max` shared by every radius (of one wavelength, or
+/// of all for the proxy stage), if it fits [`BATCH_TABLE_MAX_BYTES`] and the distribution has a
+/// continuous part (atoms are evaluated one by one).
 fn batch_table(
     req: &TableRequest,
     angles: &AngleSet,
+    n_max: usize,
     kernel: AngularKernel,
 ) -> Result<Option<BatchTable>, OpticsError> {
     if !req.distribution.has_continuous() || kernel == AngularKernel::Recurrence {
         return Ok(None);
     }
-    let (_, r_max) = req.distribution.range();
-    let l_min = req
-        .wavelengths_nm
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
-    let n_max = mie::max_terms(mie::size_parameter(r_max * 1000.0, l_min, req.medium_index));
     if BatchTable::bytes(angles, n_max) > BATCH_TABLE_MAX_BYTES {
         return Ok(None);
     }
