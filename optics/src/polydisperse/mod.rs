@@ -383,13 +383,18 @@ impl Wavelength<'_> {
             let cs = scratch.batch.coefficients();
             for (i, ((r, wk, wg), c)) in nodes.iter().zip(cs).enumerate() {
                 let pdf = self.dist.pdf(*r)?;
-                one.iter_mut().for_each(|v| *v = 0.0);
                 let (s1, s2) = (&scratch.b1[i * j..][..j], &scratch.b2[i * j..][..j]);
-                self.accumulate(*r, pdf, c, s1, s2, &mut one);
                 terms += scratch.batch.terms_used()[i] as u64;
-                for i in 0..q {
-                    kron[i] += wk * one[i];
-                    gauss[i] += wg * one[i];
+                if *wg == 0.0 {
+                    // A Kronrod-only node: straight into the Kronrod sums.
+                    self.accumulate(*r, pdf * wk, c, s1, s2, &mut kron);
+                    continue;
+                }
+                one.iter_mut().for_each(|v| *v = 0.0);
+                self.accumulate(*r, pdf, c, s1, s2, &mut one);
+                for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&one) {
+                    *k += wk * o;
+                    *g += wg * o;
                 }
             }
         } else {
