@@ -11,7 +11,9 @@
 //! 1e-5 (about a minute each, one thread); `GLORY_BENCH_41=1` adds the 41-wavelength slice (glory
 //! at 1e-3, scatrs at rtol 1e-3 and, with `GLORY_BENCH_SLOW=1` too, at rtol 1e-5 on 2 of the 41
 //! wavelengths), with errors at 380 and 780 nm; `GLORY_BENCH_41=only` runs that part alone, and
-//! `GLORY_BENCH_41=scatrs-1e-5` scatrs at rtol 1e-5 on all 41 (about 25 minutes).
+//! `GLORY_BENCH_41=scatrs-1e-5` scatrs at rtol 1e-5 on all 41 (about 25 minutes), and
+//! `GLORY_BENCH_41=full` the 41-wavelength part with scatrs at rtol 1e-5 on all 41 and (with
+//! `GLORY_PYTHON`) miepython's 2000-radius average at each, glory again at the end (about 30 minutes).
 //!
 //! With `GLORY_PYTHON` (a Python with miepython and numpy) it adds miepython's uniform average over
 //! 2000 radii (and 40 000 with `GLORY_BENCH_SLOW=1`), `benches/miepython_uniform.py`.
@@ -92,13 +94,19 @@ fn scatrs_p11(rtol: f64, wavelengths_nm: &[f64], index: IndexModel) -> Vec<Vec<f
 /// P11 of the slice from `benches/miepython_uniform.py` with `count` uniform radii over glory's
 /// range, and the seconds it reports.
 fn miepython_uniform(python: &str, count: usize) -> (Vec<f64>, String) {
+    let (p11, secs) = miepython_uniform_at(python, count, 550.0, 1.333);
+    (p11, format!("miepython (numba) own timer {secs:.2} s"))
+}
+
+/// P11 from `benches/miepython_uniform.py` at one wavelength (nm) and real index, and its own time.
+fn miepython_uniform_at(python: &str, count: usize, wavelength_nm: f64, m: f64) -> (Vec<f64>, f64) {
     let dist = request(1e-3, vec![550.0], M).distribution;
     let (r0, r1) = dist.range();
     let dir = std::env::temp_dir().join(format!("glory-miepython-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (req, out) = (dir.join("req.json"), dir.join("out.json"));
     let body = serde_json::json!({
-        "wavelength_nm": 550.0, "m": 1.333, "r_eff_um": 10.0, "v_eff": 0.1,
+        "wavelength_nm": wavelength_nm, "m": m, "r_eff_um": 10.0, "v_eff": 0.1,
         "r_min_um": r0, "r_max_um": r1, "angles_deg": angles(), "radii": count,
     });
     std::fs::write(&req, body.to_string()).unwrap();
@@ -116,14 +124,8 @@ fn miepython_uniform(python: &str, count: usize) -> (Vec<f64>, String) {
         .map(|x| x.as_f64().unwrap())
         .collect();
     let _ = std::fs::remove_dir_all(&dir);
-    (
-        p11,
-        format!(
-            "miepython {} own timer {:.2} s",
-            v["miepython"],
-            v["seconds"].as_f64().unwrap()
-        ),
-    )
+    assert_eq!(v["jit"], true, "miepython ran without numba");
+    (p11, v["seconds"].as_f64().unwrap())
 }
 
 /// CPU seconds (user + system, all threads) of this process so far, from /proc/self/stat (Linux;
@@ -246,19 +248,22 @@ fn report() {
         }
     }
     if std::env::var("GLORY_BENCH_41").is_ok() {
-        report_41(slow);
+        report_41(slow, false);
     }
 }
 
 /// Only the 41-wavelength slice (`GLORY_BENCH_41=only`).
 fn report_41_only() -> bool {
-    std::env::var("GLORY_BENCH_41").as_deref() == Ok("only")
+    matches!(
+        std::env::var("GLORY_BENCH_41").as_deref(),
+        Ok("only" | "full")
+    )
 }
 
 /// The 41-wavelength slice: water at 20 °C, 380–780 nm. Errors are checked at 380 and 780 nm against
 /// glory at tolerance 1e-4 there (a 41-wavelength reference would take longer than everything else
 /// together); scatrs at rtol 1e-5 runs at those two only.
-fn report_41(slow: bool) {
+fn report_41(slow: bool, full: bool) {
     println!("glory slice at 41 wavelengths 380–780 nm (water, 20 °C):");
     let wl = wavelengths_41();
     let check = [0usize, 40];
@@ -276,21 +281,24 @@ fn report_41(slow: bool) {
             .map(|(p, r)| errors(p, &r.p11).0)
             .fold(0.0, f64::max)
     };
-    let (t, c) = (Instant::now(), cpu_seconds());
-    let table = build_with_kernel(
-        &request(1e-3, wl.clone(), WATER),
-        AngularKernel::Batched,
-        &|_| {},
-    )
-    .unwrap();
-    let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
-    let p: Vec<&Vec<f64>> = check.iter().map(|&i| &table.wavelengths[i].p11).collect();
-    let (radii, w) = work(&table);
-    println!(
-        "  glory tol 1e-3, 41 wavelengths (2 threads)      {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}   {radii} radii, {w:.3e} term×angle×radius, estimate {:.2e}",
-        worst(&p),
-        table.error_estimate
-    );
+    let glory_41 = || {
+        let (t, c) = (Instant::now(), cpu_seconds());
+        let table = build_with_kernel(
+            &request(1e-3, wl.clone(), WATER),
+            AngularKernel::Batched,
+            &|_| {},
+        )
+        .unwrap();
+        let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+        let p: Vec<&Vec<f64>> = check.iter().map(|&i| &table.wavelengths[i].p11).collect();
+        let (radii, w) = work(&table);
+        println!(
+            "  glory tol 1e-3, 41 wavelengths (2 threads)      {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}   {radii} radii, {w:.3e} term×angle×radius, estimate {:.2e}",
+            worst(&p),
+            table.error_estimate
+        );
+    };
+    glory_41();
     let (t, c) = (Instant::now(), cpu_seconds());
     let all = one_thread(|| scatrs_p11(1e-3, &wl, WATER));
     let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
@@ -299,7 +307,34 @@ fn report_41(slow: bool) {
         "  scatrs rtol 1e-3, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}",
         worst(&p)
     );
-    if slow {
+    if full {
+        // Everything at all 41 wavelengths, glory again at the end to bracket the machine's speed.
+        let (t, c) = (Instant::now(), cpu_seconds());
+        let five = one_thread(|| scatrs_p11(1e-5, &wl, WATER));
+        let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+        let p: Vec<&Vec<f64>> = check.iter().map(|&i| &five[i]).collect();
+        println!(
+            "  scatrs rtol 1e-5, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}",
+            worst(&p)
+        );
+        if let Ok(python) = std::env::var("GLORY_PYTHON") {
+            let (t, mut own) = (Instant::now(), 0.0);
+            let mut p = Vec::new();
+            for &l in &wl {
+                let m = WATER.at(l).unwrap().re;
+                let (v, secs) = miepython_uniform_at(&python, 2000, l, m);
+                own += secs;
+                p.push(v);
+            }
+            let s = t.elapsed().as_secs_f64();
+            let q: Vec<&Vec<f64>> = check.iter().map(|&i| &p[i]).collect();
+            println!(
+                "  miepython uniform 2000 radii, 41 wavelengths    {s:>8.2} s wall {own:>8.2} s own timer   max {:.2e}",
+                worst(&q)
+            );
+        }
+        glory_41();
+    } else if slow {
         // rtol 1e-5 at all 41 would take ~20 min: the checked wavelengths only.
         let (t, c) = (Instant::now(), cpu_seconds());
         let five = one_thread(|| scatrs_p11(1e-5, &sub, WATER));
@@ -338,7 +373,10 @@ fn bench(c: &mut Criterion) {
         return;
     }
     if report_41_only() {
-        report_41(std::env::var("GLORY_BENCH_SLOW").is_ok());
+        report_41(
+            std::env::var("GLORY_BENCH_SLOW").is_ok(),
+            std::env::var("GLORY_BENCH_41").as_deref() == Ok("full"),
+        );
         return;
     }
     report();
