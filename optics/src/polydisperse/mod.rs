@@ -971,7 +971,10 @@ fn integrate_wavelength(
     }
     let (i1, rest) = total.split_at(j);
     let (i2, cross) = rest.split_at(j);
-    let (i1, i2) = (wl.at_requested(i1), wl.at_requested(i2));
+    // Interpolated values carry an error of about 1e-15 of the largest over the span: clamp the
+    // (physically non-negative) intensities so that a deep minimum cannot round below zero.
+    let clamp = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|x| x.max(0.0)).collect() };
+    let (i1, i2) = (clamp(wl.at_requested(i1)), clamp(wl.at_requested(i2)));
     let mut out = finish_wavelength(&i1, &i2, cross, error_estimate, radii, terms);
     out.work = work;
     Ok(out)
