@@ -519,7 +519,7 @@ fn add_cross(acc: &mut [f64], e: &mie::Efficiencies, r: f64, w: f64) {
 
 /// A wavelength's result from i1, i2 (µm², per angle) and the five cross-section sums.
 fn finish(i1: &[f64], i2: &[f64], cross: &[f64], radii: usize) -> WavelengthResult {
-    crate::polydisperse::finish_wavelength(i1, i2, cross, APPROX_ERROR_ESTIMATE, radii, 0)
+    crate::polydisperse::finish_wavelength(i1, i2, cross, APPROX_ERROR_ESTIMATE, radii, 0, 0.0)
 }
 
 fn van_de_hulst(

@@ -34,7 +34,6 @@ mod logderiv;
 pub use angles::{AngleSet, MAX_ANGLES, cos_deg, linspace};
 pub use angular_table::{AngularTable, MAX_TABLE_BYTES};
 pub use batch::{BatchEvaluator, BatchTable};
-pub use coefficient_lanes::{LANES, LaneScratch, compute_lanes};
 pub use coefficients::{Efficiencies, MieCoefficients, check_domain, wiscombe_terms};
 
 use num_complex::Complex64;

@@ -45,11 +45,13 @@
 //! (rayon), wavelengths one after another.
 //!
 //! ## Memory
-//! Bounded whatever the request: the shared table is at most [`BATCH_TABLE_MAX_BYTES`] (256 MiB;
-//! beyond it the builder falls back to the recurrence, which needs no table: 16 bytes ×
-//! (angles rounded up to 8) × (n_max + 1), e.g. 4 MB for 601 angles and x ≤ 345); each thread holds
-//! 15 × angles × 32 bytes of amplitudes; one wavelength's panels hold at most
-//! `max_panels × (2·angles + 7) × 16` bytes.
+//! Bounded whatever the request: each wavelength's table of πₙ ± τₙ is at most
+//! [`BATCH_TABLE_MAX_BYTES`] (256 MiB; beyond it the builder falls back to the recurrence, which
+//! needs no table: 16 bytes × (evaluated angles rounded up to 16) × (n_max rounded up to even + 2),
+//! e.g. 2 MB for the 303 nodes of 601 angles at x ≤ 343), the proxy stage's is smaller; the map from
+//! nodes to requested angles at most [`INTERPOLATION_MAX_BYTES`] (64 MiB; 1.5 MB for 601 angles);
+//! each thread holds 15 × angles × 32 bytes of amplitudes; one wavelength's panels hold at most
+//! `max_panels × (3·angles + 7) × 8` bytes.
 
 mod kronrod;
 
@@ -602,9 +604,7 @@ impl AngleInterpolation {
     /// The nodes for `degrees` (a request) up to order `n_max`, or `None` where they would not be
     /// fewer.
     pub fn new(degrees: &[f64], n_max: usize) -> Result<Option<Self>, OpticsError> {
-        let mut sorted = degrees.to_vec();
-        sorted.sort_unstable_by(f64::total_cmp);
-        sorted.dedup();
+        let sorted = sorted_distinct(degrees);
         let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
         let half = 0.5 * (hi - lo).to_radians();
         let kl = 2.0 * n_max as f64 * half;
@@ -745,12 +745,18 @@ impl AngleInterpolation {
     }
 }
 
-/// `count` of the requested angles, evenly spread over them in sorted order (both ends kept), for
-/// the proxy stage; `None` when the request has fewer than twice as many (the stage would not pay).
-fn proxy_degrees(degrees: &[f64], count: usize) -> Option<Vec<f64>> {
+/// The distinct values of `degrees`, ascending.
+fn sorted_distinct(degrees: &[f64]) -> Vec<f64> {
     let mut sorted = degrees.to_vec();
     sorted.sort_unstable_by(f64::total_cmp);
     sorted.dedup();
+    sorted
+}
+
+/// `count` of the requested angles, evenly spread over them in sorted order (both ends kept), for
+/// the proxy stage; `None` when the request has fewer than twice as many (the stage would not pay).
+fn proxy_degrees(degrees: &[f64], count: usize) -> Option<Vec<f64>> {
+    let sorted = sorted_distinct(degrees);
     if count < 2 || sorted.len() < 2 * count {
         return None;
     }
@@ -975,9 +981,15 @@ fn integrate_wavelength(
     // (physically non-negative) intensities so that a deep minimum cannot round below zero.
     let clamp = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|x| x.max(0.0)).collect() };
     let (i1, i2) = (clamp(wl.at_requested(i1)), clamp(wl.at_requested(i2)));
-    let mut out = finish_wavelength(&i1, &i2, cross, error_estimate, radii, terms);
-    out.work = work;
-    Ok(out)
+    Ok(finish_wavelength(
+        &i1,
+        &i2,
+        cross,
+        error_estimate,
+        radii,
+        terms,
+        work,
+    ))
 }
 
 /// A wavelength's result from the size-averaged i1, i2 (µm², per angle) and the five cross-section
@@ -990,6 +1002,7 @@ pub(crate) fn finish_wavelength(
     error_estimate: f64,
     radii: usize,
     terms: u64,
+    work: f64,
 ) -> WavelengthResult {
     let [cext, csca, cabs, gcsca, cback] = [cross[0], cross[1], cross[2], cross[3], cross[4]];
     let p11 = i1
@@ -1020,7 +1033,7 @@ pub(crate) fn finish_wavelength(
         error_estimate,
         radii,
         terms,
-        work: terms as f64 * i1.len() as f64,
+        work,
     }
 }
 
