@@ -174,7 +174,10 @@ pub struct BatchEvaluator {
     rows: Vec<Row>,
     /// Relative size below which the angular sums stop (0: every term the coefficients keep).
     term_cutoff: f64,
-    lanes: LaneScratch,
+    /// One per group of [`LANES`] spheres of a batch: the rows are filled from them.
+    lanes: Vec<LaneScratch>,
+    /// Leave aₙ, bₙ out of the returned coefficients ([`Self::without_coefficient_vectors`]).
+    skip_vectors: bool,
 }
 
 impl BatchEvaluator {
@@ -188,6 +191,15 @@ impl BatchEvaluator {
     /// more than a table with tolerance 1e-3 needs). The efficiencies still use every term.
     pub fn with_term_cutoff(mut self, cutoff: f64) -> Self {
         self.term_cutoff = cutoff;
+        self
+    }
+
+    /// Do not copy aₙ, bₙ out of the vector lanes into the returned [`MieCoefficients`] (their
+    /// efficiencies, term counts and the sums' terms stay; [`MieCoefficients::a`] is empty): the
+    /// table builder needs only those, and the copy cost 15 % of the coefficients' time (BENCHMARKS.md
+    /// §2.1). The angular sums are the same either way.
+    pub fn without_coefficient_vectors(mut self) -> Self {
+        self.skip_vectors = true;
         self
     }
 
@@ -224,8 +236,16 @@ impl BatchEvaluator {
                 .resize_with(xs.len(), MieCoefficients::default);
         }
         // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`).
-        for (group, cs) in xs.chunks(LANES).zip(self.coefficients.chunks_mut(LANES)) {
-            compute_lanes(group, m, self.term_cutoff, cs, &mut self.lanes)?;
+        let groups = xs.len().div_ceil(LANES);
+        if self.lanes.len() < groups {
+            self.lanes.resize_with(groups, LaneScratch::default);
+        }
+        for ((group, cs), lanes) in xs
+            .chunks(LANES)
+            .zip(self.coefficients.chunks_mut(LANES))
+            .zip(&mut self.lanes)
+        {
+            compute_lanes(group, m, self.term_cutoff, !self.skip_vectors, cs, lanes)?;
         }
         for (c, &x) in self.coefficients.iter().zip(xs) {
             if c.terms() > table.n_max {
@@ -249,13 +269,17 @@ impl BatchEvaluator {
                 .map_or_else(|| trimmed_terms(c, self.term_cutoff), |s| s.trimmed);
             self.used.push(used);
         }
-        dispatch(coefficients, &self.used, table, &mut self.rows, s1, s2);
+        let sources = Sources {
+            coefficients,
+            lanes: &self.lanes,
+        };
+        dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
         Ok(coefficients)
     }
 }
 
 /// Terms of `c` down to `cutoff` of the largest, past Wiscombe's count (all of them if `cutoff` is 0).
-fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
+pub(crate) fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
     if cutoff <= 0.0 {
         return c.terms();
     }
@@ -267,11 +291,21 @@ fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
         .unwrap_or(c.terms())
 }
 
-/// Append to `rows` the rows of spheres `group` (R of them, the missing ones zero) for `orders`
-/// orders, sphere r with its first `used[r]` terms: row n·R + r of the group's run is sphere r at
-/// order n+1.
+/// Where a batch's coefficients are: the spheres' [`MieCoefficients`], and for those the lanes
+/// computed (`sums` set) the lanes' scratch too, group i of [`LANES`] spheres in `lanes[i]`.
+#[derive(Clone, Copy)]
+struct Sources<'a> {
+    coefficients: &'a [MieCoefficients],
+    lanes: &'a [LaneScratch],
+}
+
+/// Append to `rows` the rows of spheres `first..first + R` of `src` (the missing ones zero) for
+/// `orders` orders, sphere r with its first `used[r]` terms: row n·R + r of the group's run is
+/// sphere r at order n+1. A sphere the lanes computed is read from them (its `a`, `b` may be empty).
+#[inline(always)]
 fn push_rows<const R: usize>(
-    group: &[MieCoefficients],
+    src: Sources<'_>,
+    first: usize,
     used: &[usize],
     orders: usize,
     half_c: &[f64],
@@ -280,14 +314,31 @@ fn push_rows<const R: usize>(
     let start = rows.len();
     rows.resize(start + orders * R, [0.0; 4]);
     let run = &mut rows[start..];
-    for (r, (c, &u)) in group.iter().zip(used).enumerate() {
-        for (row, ((a, b), &h)) in run[r..]
-            .iter_mut()
-            .step_by(R)
-            .zip(c.a().iter().zip(c.b()).zip(half_c).take(u))
-        {
-            let (p, m) = (h * (a + b), h * (a - b));
-            *row = [p.re, p.im, m.re, m.im];
+    let group = &src.coefficients[first..(first + R).min(src.coefficients.len())];
+    // Order by order across the group's spheres: the lanes hold an order's coefficients of eight
+    // spheres in one cache line per part, which a sphere-by-sphere copy would read R times.
+    let lanes: [Option<(&LaneScratch, usize)>; R] = std::array::from_fn(|r| {
+        let s = first + r;
+        group
+            .get(r)
+            .filter(|c| c.sums.is_some())
+            .and_then(|_| src.lanes.get(s / LANES))
+            .map(|l| (l, s % LANES))
+    });
+    let top = used.iter().copied().max().unwrap_or(0);
+    for (n, (rs, &h)) in run.chunks_exact_mut(R).zip(half_c).take(top).enumerate() {
+        for (r, ((row, c), &u)) in rs.iter_mut().zip(group).zip(used).enumerate() {
+            if n >= u {
+                continue;
+            }
+            *row = match lanes[r] {
+                Some((lanes, l)) => lanes.row(n + 1, l),
+                None => {
+                    let (a, b) = (c.a()[n], c.b()[n]);
+                    let (p, m) = (h * (a + b), h * (a - b));
+                    [p.re, p.im, m.re, m.im]
+                }
+            };
         }
     }
 }
@@ -310,22 +361,17 @@ fn groups<const R: usize>(
 }
 
 /// The rows of every group of R spheres, one run after another in group order.
+#[inline(always)]
 fn fill_rows<const R: usize>(
-    coefficients: &[MieCoefficients],
+    src: Sources<'_>,
     used: &[usize],
     even: bool,
     half_c: &[f64],
     rows: &mut Vec<Row>,
 ) {
     rows.clear();
-    for ((g, _, _, orders), group) in groups::<R>(used, even).zip(coefficients.chunks(R)) {
-        push_rows::<R>(
-            group,
-            &used[g * R..(g * R + group.len())],
-            orders,
-            half_c,
-            rows,
-        );
+    for (g, len, _, orders) in groups::<R>(used, even) {
+        push_rows::<R>(src, g * R, &used[g * R..g * R + len], orders, half_c, rows);
     }
 }
 
@@ -541,7 +587,7 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
-    coefficients: &[MieCoefficients],
+    src: Sources<'_>,
     used: &[usize],
     table: &BatchTable,
     rows: &mut Vec<Row>,
@@ -554,13 +600,7 @@ fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     if blocks == 0 {
         return;
     }
-    fill_rows::<R>(
-        coefficients,
-        used,
-        <K as Kind<M, W, R>>::EVEN,
-        &table.half_c,
-        rows,
-    );
+    fill_rows::<R>(src, used, <K as Kind<M, W, R>>::EVEN, &table.half_c, rows);
     let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
     for b in 0..blocks {
         let block = table.block(first + b);
@@ -633,7 +673,7 @@ macro_rules! build {
     ($(#[$attr:meta])* $name:ident, $m:ty, $ws:literal, $wst:literal, $rs:literal, $wp:literal, $wpt:literal, $rp:literal) => {
         $(#[$attr])*
         fn $name(
-            c: &[MieCoefficients],
+            src: Sources<'_>,
             u: &[usize],
             t: &BatchTable,
             rows: &mut Vec<Row>,
@@ -641,10 +681,10 @@ macro_rules! build {
             s2: &mut [Complex64],
         ) {
             let singles = (t.pair_blocks, t.single_blocks, t.singles.len());
-            run_kind::<$m, Singles, $ws, $wst, $rs>(c, u, t, rows, singles, s1, s2);
+            run_kind::<$m, Singles, $ws, $wst, $rs>(src, u, t, rows, singles, s1, s2);
             let pairs = (0, t.pair_blocks, t.pairs.len());
-            run_kind::<$m, Pairs, $wp, $wpt, $rp>(c, u, t, rows, pairs, s1, s2);
-            poles(c, u, t, s1, s2);
+            run_kind::<$m, Pairs, $wp, $wpt, $rp>(src, u, t, rows, pairs, s1, s2);
+            poles(src.coefficients, u, t, s1, s2);
         }
     };
 }
@@ -688,7 +728,7 @@ build!(
 build!(run_plain, Plain, 2, 2, 3, 2, 2, 1);
 
 fn dispatch(
-    c: &[MieCoefficients],
+    c: Sources<'_>,
     u: &[usize],
     t: &BatchTable,
     rows: &mut Vec<Row>,
@@ -717,14 +757,8 @@ mod tests {
     use super::*;
     use crate::mie::{Mie, max_terms};
 
-    type Build = fn(
-        &[MieCoefficients],
-        &[usize],
-        &BatchTable,
-        &mut Vec<Row>,
-        &mut [Complex64],
-        &mut [Complex64],
-    );
+    type Build =
+        fn(Sources<'_>, &[usize], &BatchTable, &mut Vec<Row>, &mut [Complex64], &mut [Complex64]);
 
     /// Every build this machine runs, by name: the baseline always, AVX2 and AVX-512 where detected.
     fn builds() -> Vec<(&'static str, Build)> {
@@ -766,19 +800,28 @@ mod tests {
         batch.evaluate(xs, m, &table, &mut e1, &mut e2).unwrap();
         let coefficients: Vec<MieCoefficients> = batch.coefficients().to_vec();
         let used: Vec<usize> = coefficients.iter().map(|c| c.terms()).collect();
-        let mut results = vec![("evaluate", e1, e2)];
+        // Rows straight from the lanes, without the coefficient vectors: the same sums.
+        let mut bare = BatchEvaluator::new().without_coefficient_vectors();
+        let (mut f1, mut f2) = (
+            vec![Complex64::default(); count * a],
+            vec![Complex64::default(); count * a],
+        );
+        bare.evaluate(xs, m, &table, &mut f1, &mut f2).unwrap();
+        for (c, d) in bare.coefficients().iter().zip(&coefficients) {
+            assert!(c.a().is_empty() && c.b().is_empty());
+            assert_eq!(c.terms(), d.terms());
+            assert_eq!(c.efficiencies(), d.efficiencies());
+        }
+        let mut results = vec![("evaluate", e1, e2), ("evaluate without vectors", f1, f2)];
         for (name, build) in builds() {
             // NaN first, so that an angle a build leaves unwritten fails.
             let mut b1 = vec![Complex64::new(f64::NAN, 0.0); count * a];
             let mut b2 = b1.clone();
-            build(
-                &coefficients,
-                &used,
-                &table,
-                &mut Vec::new(),
-                &mut b1,
-                &mut b2,
-            );
+            let src = Sources {
+                coefficients: &coefficients,
+                lanes: &[],
+            };
+            build(src, &used, &table, &mut Vec::new(), &mut b1, &mut b2);
             results.push((name, b1, b2));
         }
         let (mut r1, mut r2) = (vec![Complex64::default(); a], vec![Complex64::default(); a]);

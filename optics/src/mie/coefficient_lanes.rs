@@ -21,6 +21,7 @@
 
 use num_complex::Complex64;
 
+use super::amplitudes::{Fused, MulAdd, Plain};
 use super::coefficients::{
     MieCoefficients, TERM_CUTOFF, TermSums, check_domain, max_order, wiscombe_terms,
 };
@@ -43,6 +44,18 @@ pub struct LaneScratch {
     a_im: Vec<V>,
     b_re: Vec<V>,
     b_im: Vec<V>,
+    /// Per order, each lane's row of the batched angular sums (`mie::batch`): ½cₙ(aₙ + bₙ) re, im,
+    /// ½cₙ(aₙ − bₙ) re, im, with ½cₙ = (2n+1)/(2n(n+1)), so that filling the kernels' rows is a
+    /// copy.
+    rows: Vec<[[f64; 4]; LANES]>,
+}
+
+impl LaneScratch {
+    /// Lane `l`'s row of the batched sums at order n (see the field).
+    #[inline(always)]
+    pub fn row(&self, n: usize, l: usize) -> [f64; 4] {
+        self.rows[n][l]
+    }
 }
 
 /// Coefficients of the spheres `xs` (1…[`LANES`] of them) at relative index `m` into `out[..xs.len()]`.
@@ -50,10 +63,15 @@ pub struct LaneScratch {
 /// `sum_cutoff` (≥ 0) is where the angular sums of `mie::batch` may stop: each sphere also records
 /// how many terms come before the first one past Wiscombe's count whose (2n+1)(|aₙ| + |bₙ|) is below
 /// `sum_cutoff` times the largest so far, and the forward and backward sums over those terms.
+///
+/// With `vectors` false, aₙ, bₙ stay in `scratch` (the rows of the batched sums: [`LaneScratch::row`]) and
+/// `out`'s `a`, `b` are left empty, except for a lane the scalar code recomputed (its `sums` are
+/// `None`).
 pub fn compute_lanes(
     xs: &[f64],
     m: Complex64,
     sum_cutoff: f64,
+    vectors: bool,
     out: &mut [MieCoefficients],
     scratch: &mut LaneScratch,
 ) -> Result<(), OpticsError> {
@@ -70,21 +88,39 @@ pub fn compute_lanes(
     let x: V = std::array::from_fn(|l| xs[l.min(k - 1)]);
     let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
     let sums = dispatch(&x, m, nmax, sum_cutoff.max(0.0), scratch);
+    // aₙ, bₙ out of the lanes order by order (each order's four vectors read once; a lane-by-lane
+    // copy reads them eight times with a 64-byte stride: 6 % slower over the coefficients).
+    let terms_of: [usize; LANES] = std::array::from_fn(|l| sums[l].0.0);
+    for (o, &t) in out.iter_mut().zip(&terms_of).take(k) {
+        let t = if vectors { t } else { 0 };
+        o.a.resize(t, Complex64::default());
+        o.b.resize(t, Complex64::default());
+    }
+    let top = if vectors {
+        terms_of[..k].iter().copied().max().unwrap_or(0)
+    } else {
+        0
+    };
+    for n in 0..top {
+        let (ar, ai) = (&scratch.a_re[n + 1], &scratch.a_im[n + 1]);
+        let (br, bi) = (&scratch.b_re[n + 1], &scratch.b_im[n + 1]);
+        for (l, o) in out.iter_mut().enumerate().take(k) {
+            if let (Some(a), Some(b)) = (o.a.get_mut(n), o.b.get_mut(n)) {
+                *a = Complex64::new(ar[l], ai[l]);
+                *b = Complex64::new(br[l], bi[l]);
+            }
+        }
+    }
     for (l, o) in out.iter_mut().enumerate().take(k) {
         let (terms, sca, abs, back, gsum) = sums[l].0;
         let (trimmed, forward_trimmed, back_trimmed) = sums[l].1;
         o.x = x[l];
         o.m = m;
-        o.a.clear();
-        o.b.clear();
         // A non-finite coefficient makes its lane's sums non-finite too (|a|² enters `sca`).
         let mut finite = sca.is_finite() && abs.is_finite();
-        let (ar, ai) = (&scratch.a_re[1..=terms], &scratch.a_im[1..=terms]);
-        let (br, bi) = (&scratch.b_re[1..=terms], &scratch.b_im[1..=terms]);
-        o.a.extend(ar.iter().zip(ai).map(|(r, i)| Complex64::new(r[l], i[l])));
-        o.b.extend(br.iter().zip(bi).map(|(r, i)| Complex64::new(r[l], i[l])));
         o.sca_sum = sca;
         o.abs_sum = abs;
+        o.n_terms = terms;
         finite &= back.is_finite() && gsum.is_finite();
         finite &= forward_trimmed.is_finite() && back_trimmed.is_finite();
         o.sums = Some(TermSums {
@@ -174,7 +210,7 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
 }
 
 #[inline(always)]
-fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
+fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
     let rows = nmax + 1;
     for v in [
         &mut s.e_mx_re,
@@ -189,6 +225,9 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
         if v.len() < rows {
             v.resize(rows, [0.0; LANES]);
         }
+    }
+    if s.rows.len() < rows {
+        s.rows.resize(rows, [[0.0; 4]; LANES]);
     }
     // 1/z and 1/x per lane.
     let mut iz_re = [0.0; LANES];
@@ -257,10 +296,19 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
     let mut trim_live = [1.0; LANES];
     let (mut f_re, mut f_im, mut t_re, mut t_im) =
         ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (imr, imi, mr, mi) = (inv_m.re, inv_m.im, m.re, m.im);
     for n in 1..=nmax {
         let nf = n as f64;
         let np1 = nf + 1.0;
         let w2 = 2.0 * nf + 1.0;
+        let c1 = 2.0 * nf - 1.0;
+        // The g sum's weights (BH 4.62), the same for every lane.
+        let own_w = w2 / (nf * np1);
+        let cross_w = (nf - 1.0) * np1 / nf;
+        let sign = if n % 2 == 0 { w2 } else { -w2 };
+        // As `mie::batch`'s table computes it.
+        let half_c = (2.0 * nf + 1.0) / (2.0 * nf * (nf + 1.0));
+        let mut row = [[0.0; 4]; LANES];
         let (emr, emi, ex) = (s.e_mx_re[n], s.e_mx_im[n], s.e_x[n]);
         let ex_prev = s.e_x[n - 1];
         let (mut ar, mut ai, mut br, mut bi) =
@@ -268,70 +316,82 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
         for l in 0..LANES {
             let below = nf < x[l];
             // ψ, χ from order n−1 to n.
-            let up = (2.0 * nf - 1.0) * ix[l] * psi[l] - psi_prev[l];
+            let t = c1 * ix[l];
+            let up = M::ma(t, psi[l], -psi_prev[l]);
             let ratio = -ex_prev[l] * psi[l];
             let psi_n = if below { up } else { ratio };
-            let chi_n = (2.0 * nf - 1.0) * ix[l] * chi[l] - chi_prev[l];
+            let chi_n = M::ma(t, chi[l], -chi_prev[l]);
             psi_prev[l] = psi[l];
             psi[l] = psi_n;
             chi_prev[l] = chi[l];
             chi[l] = chi_n;
             // Dₙ(mx) = Eₙ(mx) + (n+1)/(mx); pa = D/m + n/x, pb = m D + n/x.
-            let (dr, di) = (emr[l] + np1 * iz_re[l], emi[l] + np1 * iz_im[l]);
+            let (dr, di) = (M::ma(np1, iz_re[l], emr[l]), M::ma(np1, iz_im[l], emi[l]));
             let nx = nf * ix[l];
-            let pa_r = dr * inv_m.re - di * inv_m.im + nx;
-            let pa_i = dr * inv_m.im + di * inv_m.re;
-            let pb_r = dr * m.re - di * m.im + nx;
-            let pb_i = dr * m.im + di * m.re;
+            let pa_r = M::ma(dr, imr, M::ma(-di, imi, nx));
+            let pa_i = M::ma(dr, imi, di * imr);
+            let pb_r = M::ma(dr, mr, M::ma(-di, mi, nx));
+            let pb_i = M::ma(dr, mi, di * mr);
             // Numerators: below x, p ψₙ − ψₙ₋₁; above, ψₙ (Eₙ(mx)/m − Eₙ(x) + (n+1)/x (1/m² − 1))
             // and ψₙ (m Eₙ(mx) − Eₙ(x)) (the (n+1)/x parts cancelled, as in the scalar code).
             let p = psi[l];
-            let q = psi_prev[l];
-            let da_r = emr[l] * inv_m.re - emi[l] * inv_m.im - ex[l] + np1 * ix[l] * k2.re;
-            let da_i = emr[l] * inv_m.im + emi[l] * inv_m.re + np1 * ix[l] * k2.im;
-            let db_r = emr[l] * m.re - emi[l] * m.im - ex[l];
-            let db_i = emr[l] * m.im + emi[l] * m.re;
-            let (na_r, na_i) = if below {
-                (pa_r * p - q, pa_i * p)
+            let q = if below { psi_prev[l] } else { 0.0 };
+            let g = np1 * ix[l];
+            let (fa_r, fa_i) = if below {
+                (pa_r, pa_i)
             } else {
-                (da_r * p, da_i * p)
+                (
+                    M::ma(emr[l], imr, M::ma(-emi[l], imi, M::ma(g, k2.re, -ex[l]))),
+                    M::ma(emr[l], imi, M::ma(emi[l], imr, g * k2.im)),
+                )
             };
-            let (nb_r, nb_i) = if below {
-                (pb_r * p - q, pb_i * p)
+            let (fb_r, fb_i) = if below {
+                (pb_r, pb_i)
             } else {
-                (db_r * p, db_i * p)
+                (
+                    M::ma(emr[l], mr, M::ma(-emi[l], mi, -ex[l])),
+                    M::ma(emr[l], mi, emi[l] * mr),
+                )
             };
+            let (na_r, na_i) = (M::ma(fa_r, p, -q), fa_i * p);
+            let (nb_r, nb_i) = (M::ma(fb_r, p, -q), fb_i * p);
             let (c, cp) = (chi[l], chi_prev[l]);
-            let (ca_r, ca_i) = (pa_r * c - cp, pa_i * c);
-            let (cb_r, cb_i) = (pb_r * c - cp, pb_i * c);
-            let (a_r, a_i, a_abs) = coefficient(na_r, na_i, ca_r, ca_i);
-            let (b_r, b_i, b_abs) = coefficient(nb_r, nb_i, cb_r, cb_i);
+            let (ca_r, ca_i) = (M::ma(pa_r, c, -cp), pa_i * c);
+            let (cb_r, cb_i) = (M::ma(pb_r, c, -cp), pb_i * c);
+            let (a_r, a_i, a_abs) = coefficient::<M>(na_r, na_i, ca_r, ca_i);
+            let (b_r, b_i, b_abs) = coefficient::<M>(nb_r, nb_i, cb_r, cb_i);
             ar[l] = a_r;
             ai[l] = a_i;
             br[l] = b_r;
             bi[l] = b_i;
             // The tail test of the scalar code, per lane: stop past Wiscombe's count at the first
             // term below TERM_CUTOFF of the largest.
-            let size = w2 * (a_r.abs() + a_i.abs() + b_r.abs() + b_i.abs());
-            biggest[l] = biggest[l].max(size);
+            let size = w2 * ((a_r.abs() + a_i.abs()) + (b_r.abs() + b_i.abs()));
+            // (A plain comparison, not f64::max: a NaN size leaves `biggest` as it was, and the
+            // lane's sums, not finite, send it to the scalar code anyway.)
+            biggest[l] = if size > biggest[l] { size } else { biggest[l] };
             // Selects, not multiplications by 0/1: a finished lane's later orders may overflow.
             let stop = nf > nw[l] && size < TERM_CUTOFF * biggest[l];
             live[l] = if stop { 0.0 } else { live[l] };
             let on = live[l] != 0.0;
-            let add_sca = w2 * (a_r * a_r + a_i * a_i + b_r * b_r + b_i * b_i);
+            let add_sca = w2 * M::ma(a_r, a_r, M::ma(a_i, a_i, M::ma(b_r, b_r, b_i * b_i)));
             let add_abs = w2 * (a_abs + b_abs);
             terms[l] += live[l];
-            sca[l] = if on { sca[l] + add_sca } else { sca[l] };
-            abs[l] = if on { abs[l] + add_abs } else { abs[l] };
-            let sign = if n % 2 == 0 { w2 } else { -w2 };
-            let add_br = sign * (a_r - b_r);
-            let add_bi = sign * (a_i - b_i);
-            let own = w2 / (nf * np1) * (a_r * b_r + a_i * b_i);
-            let cross = (nf - 1.0) * np1 / nf
-                * (pa_re[l] * a_r + pa_im[l] * a_i + pb_re[l] * b_r + pb_im[l] * b_i);
-            back_re[l] = if on { back_re[l] + add_br } else { back_re[l] };
-            back_im[l] = if on { back_im[l] + add_bi } else { back_im[l] };
-            gsum[l] = if on { gsum[l] + own + cross } else { gsum[l] };
+            sca[l] += if on { add_sca } else { 0.0 };
+            abs[l] += if on { add_abs } else { 0.0 };
+            let (d_r, d_i) = (a_r - b_r, a_i - b_i);
+            let (s_r, s_i) = (a_r + b_r, a_i + b_i);
+            row[l] = [half_c * s_r, half_c * s_i, half_c * d_r, half_c * d_i];
+            let own = own_w * M::ma(a_r, b_r, a_i * b_i);
+            let cross = cross_w
+                * M::ma(
+                    pa_re[l],
+                    a_r,
+                    M::ma(pa_im[l], a_i, M::ma(pb_re[l], b_r, pb_im[l] * b_i)),
+                );
+            back_re[l] += if on { sign * d_r } else { 0.0 };
+            back_im[l] += if on { sign * d_i } else { 0.0 };
+            gsum[l] += if on { own + cross } else { 0.0 };
             pa_re[l] = a_r;
             pa_im[l] = a_i;
             pb_re[l] = b_r;
@@ -340,23 +400,16 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
             trim_live[l] = if cut_here { 0.0 } else { trim_live[l] };
             let keep = trim_live[l] != 0.0 && on;
             trim[l] += if keep { 1.0 } else { 0.0 };
-            f_re[l] = if keep {
-                f_re[l] + w2 * (a_r + b_r)
-            } else {
-                f_re[l]
-            };
-            f_im[l] = if keep {
-                f_im[l] + w2 * (a_i + b_i)
-            } else {
-                f_im[l]
-            };
-            t_re[l] = if keep { t_re[l] + add_br } else { t_re[l] };
-            t_im[l] = if keep { t_im[l] + add_bi } else { t_im[l] };
+            f_re[l] += if keep { w2 * s_r } else { 0.0 };
+            f_im[l] += if keep { w2 * s_i } else { 0.0 };
+            t_re[l] += if keep { sign * d_r } else { 0.0 };
+            t_im[l] += if keep { sign * d_i } else { 0.0 };
         }
         s.a_re[n] = ar;
         s.a_im[n] = ai;
         s.b_re[n] = br;
         s.b_im[n] = bi;
+        s.rows[n] = row;
         if live.iter().all(|&v| v == 0.0) {
             break;
         }
@@ -385,25 +438,25 @@ fn lanes_body(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -
 /// cancellation of Qext − Qsca (the scalar code's r/(r − i) form, one division instead of two).
 /// Returns (re, im, absorption).
 #[inline(always)]
-fn coefficient(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64) {
+fn coefficient<M: MulAdd>(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64) {
     let (dr, di) = (nr + ci, ni - cr);
-    let inv = 1.0 / (dr * dr + di * di).max(f64::MIN_POSITIVE);
-    let re = (nr * dr + ni * di) * inv;
-    let im = (ni * dr - nr * di) * inv;
-    let ab = -(ni * cr - nr * ci) * inv;
+    let inv = 1.0 / M::ma(dr, dr, di * di).max(f64::MIN_POSITIVE);
+    let re = M::ma(nr, dr, ni * di) * inv;
+    let im = M::ma(ni, dr, -(nr * di)) * inv;
+    let ab = M::ma(nr, ci, -(ni * cr)) * inv;
     (re, im, ab)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 fn lanes_avx512(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
-    lanes_body(x, m, nmax, cut, s)
+    lanes_body::<Fused>(x, m, nmax, cut, s)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn lanes_avx2(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
-    lanes_body(x, m, nmax, cut, s)
+    lanes_body::<Fused>(x, m, nmax, cut, s)
 }
 
 fn dispatch(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
@@ -421,7 +474,7 @@ fn dispatch(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> 
             return unsafe { lanes_avx2(x, m, nmax, cut, s) };
         }
     }
-    lanes_body(x, m, nmax, cut, s)
+    lanes_body::<Plain>(x, m, nmax, cut, s)
 }
 
 #[cfg(test)]
@@ -454,7 +507,7 @@ mod tests {
         let mut out = vec![MieCoefficients::default(); LANES];
         for m in ms {
             for xs in &groups {
-                compute_lanes(xs, m, 0.0, &mut out, &mut scratch).unwrap();
+                compute_lanes(xs, m, 0.0, true, &mut out, &mut scratch).unwrap();
                 for (l, &x) in xs.iter().enumerate() {
                     let one = MieCoefficients::new(x, m).unwrap();
                     let got = &out[l];
@@ -465,10 +518,15 @@ mod tests {
                         .chain(one.b())
                         .map(|c| c.norm())
                         .fold(0.0, f64::max);
+                    // Near m = 1 the numerators cancel to |m − 1| of their parts, so either code's
+                    // rounding is ε/|m − 1| of the coefficients: at m = 1.0001, x = 1.01 the two
+                    // differ by 1.6e-12 of a₁, and a 50-digit evaluation (mpmath, BH 4.53) puts the
+                    // lanes' fused a₁ at 8e-13 of it, the scalar code at 2.4e-12.
+                    let tol = 1e-12 + 4.0 * f64::EPSILON / (m - 1.0).norm();
                     for (what, u, v) in [("a", got.a(), one.a()), ("b", got.b(), one.b())] {
                         for (n, (p, q)) in u.iter().zip(v).enumerate() {
                             assert!(
-                                (p - q).norm() <= 1e-12 * scale,
+                                (p - q).norm() <= tol * scale,
                                 "x = {x}, m = {m}: {what}_{} = {p} vs {q}",
                                 n + 1
                             );
@@ -503,7 +561,7 @@ mod tests {
         let mut out = vec![MieCoefficients::default(); LANES];
         let mut scratch = LaneScratch::default();
         for cut in [1e-12, 1e-6] {
-            compute_lanes(&xs, m, cut, &mut out, &mut scratch).unwrap();
+            compute_lanes(&xs, m, cut, true, &mut out, &mut scratch).unwrap();
             for (c, &x) in out.iter().zip(&xs) {
                 let size =
                     |i: usize| (2 * i + 3) as f64 * (c.a()[i].l1_norm() + c.b()[i].l1_norm());
@@ -533,9 +591,9 @@ mod tests {
         let mut s = LaneScratch::default();
         let mut out = vec![MieCoefficients::default(); LANES + 1];
         let m = Complex64::new(1.33, 0.0);
-        assert!(compute_lanes(&[], m, 0.0, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0, -1.0], m, 0.0, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0], m, 0.0, &mut [], &mut s).is_err());
+        assert!(compute_lanes(&[], m, 0.0, true, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, true, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0, -1.0], m, 0.0, true, &mut out, &mut s).is_err());
+        assert!(compute_lanes(&[1.0], m, 0.0, true, &mut [], &mut s).is_err());
     }
 }

@@ -135,6 +135,9 @@ pub struct MieCoefficients {
     pub(super) abs_sum: f64,
     /// Sums the code that computed the coefficients formed on the way (`coefficient_lanes`).
     pub(super) sums: Option<TermSums>,
+    /// N, the number of terms kept (`a` and `b` hold them, unless a [`super::BatchEvaluator`] was
+    /// told not to copy them out of its lanes).
+    pub(super) n_terms: usize,
     e_mx: Vec<Complex64>,
     e_x: Vec<f64>,
 }
@@ -216,6 +219,7 @@ impl MieCoefficients {
             self.sca_sum += w * (an.norm_sqr() + bn.norm_sqr());
             self.abs_sum += w * (abs_a + abs_b);
         }
+        self.n_terms = self.a.len();
         Ok(())
     }
 
@@ -231,15 +235,17 @@ impl MieCoefficients {
 
     /// Number of terms N kept: `a()[n-1]` is aₙ for n = 1…N.
     pub fn terms(&self) -> usize {
-        self.a.len()
+        self.n_terms
     }
 
-    /// Electric coefficients a₁…a_N (Bohren & Huffman convention).
+    /// Electric coefficients a₁…a_N (Bohren & Huffman convention); empty for the coefficients of a
+    /// [`super::BatchEvaluator`] made [`without_coefficient_vectors`](super::BatchEvaluator::without_coefficient_vectors)
+    /// (their efficiencies and [`terms`](Self::terms) are still there).
     pub fn a(&self) -> &[Complex64] {
         &self.a
     }
 
-    /// Magnetic coefficients b₁…b_N.
+    /// Magnetic coefficients b₁…b_N (empty where [`a`](Self::a) is).
     pub fn b(&self) -> &[Complex64] {
         &self.b
     }

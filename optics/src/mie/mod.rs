@@ -33,6 +33,7 @@ mod logderiv;
 
 pub use angles::{AngleSet, MAX_ANGLES, cos_deg, linspace};
 pub use angular_table::{AngularTable, MAX_TABLE_BYTES};
+pub(crate) use batch::trimmed_terms;
 pub use batch::{BatchEvaluator, BatchTable};
 pub use coefficients::{Efficiencies, MieCoefficients, check_domain, wiscombe_terms};
 

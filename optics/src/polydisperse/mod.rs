@@ -359,7 +359,9 @@ impl Wavelength<'_> {
             mie: Mie::new(),
             s1: vec![Complex64::default(); self.angles.len()],
             s2: vec![Complex64::default(); self.angles.len()],
-            batch: BatchEvaluator::new().with_term_cutoff(self.term_cutoff),
+            batch: BatchEvaluator::new()
+                .with_term_cutoff(self.term_cutoff)
+                .without_coefficient_vectors(),
             b1: Vec::new(),
             b2: Vec::new(),
         }
@@ -515,7 +517,7 @@ pub fn build_with_options(
         // the longer wavelengths), or the requested angles; πₙ ± τₙ tabulated for them.
         let n_max = largest_order(req, l);
         let interp = if options.angle_nodes {
-            AngleInterpolation::new(&req.angles_deg, n_max)?
+            AngleInterpolation::new(&req.angles_deg, largest_summed_order(req, l, n_max)?)?
         } else {
             None
         };
@@ -563,6 +565,26 @@ pub fn build_with_options(
 fn largest_order(req: &TableRequest, l: f64) -> usize {
     let (_, r_max) = req.distribution.range();
     mie::max_terms(mie::size_parameter(r_max * 1000.0, l, req.medium_index))
+}
+
+/// The highest order the angular sums use at vacuum wavelength `l` (nm), for the Chebyshev nodes:
+/// the most terms any of eight droplets at the top of the range, 0.25 apart in x, keeps under the sums' cutoff
+/// ([`term_cutoff`]; the count moves by a term or two with the resonances), plus a margin of 4, at
+/// most `n_max`. The coefficients themselves run on to 1e-22 of the largest term, about 10 % more
+/// orders at x = 343 (421 against 379 here); those orders add below 1e-12 of the sums, and the nodes'
+/// own margin (10 + 12 (2Nℓ)^⅓ beyond degree 2Nℓ) covers a component a few orders higher.
+fn largest_summed_order(req: &TableRequest, l: f64, n_max: usize) -> Result<usize, OpticsError> {
+    let (_, r_max) = req.distribution.range();
+    let x_max = mie::size_parameter(r_max * 1000.0, l, req.medium_index);
+    let m = req.index.at(l)? / req.medium_index;
+    let mut c = mie::MieCoefficients::default();
+    let mut top = 0;
+    for i in 0..8 {
+        let x = (x_max - 0.25 * i as f64).max(0.5 * x_max);
+        c.compute(x, m)?;
+        top = top.max(mie::trimmed_terms(&c, term_cutoff(req.tolerance)));
+    }
+    Ok((top + 4).min(n_max))
 }
 
 /// Requested angles served from Chebyshev nodes in θ.
