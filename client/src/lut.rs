@@ -17,12 +17,14 @@ use serde::Deserialize;
 
 /// Version of the engine that computes tables; part of every key, so a new engine gives new ids.
 /// The suffix names what changes the numbers: the radius rule (Gauss–Kronrod 7/15, errors summed
-/// in absolute value), the initial panel width (0.25 in x) and the series cut-off of the batched
-/// sums (terms below 1e-9 × tolerance of the largest).
+/// in absolute value), the initial panel width (0.5 in x), the series cut-off of the batched sums
+/// (terms below 1e-9 × tolerance of the largest), the proxy stage of 24 angles, the Chebyshev nodes
+/// in θ for the orders the sums use (`chebsum`) and the coefficient lanes' fused multiply-adds
+/// (`fma`, a change of rounding).
 pub const ENGINE_VERSION: &str = concat!(
     "glory-optics/",
     env!("CARGO_PKG_VERSION"),
-    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-cheb"
+    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma"
 );
 
 /// Share of the tolerance allowed to the truncated tails of a distribution when its range is not

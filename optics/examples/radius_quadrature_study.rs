@@ -113,6 +113,7 @@ fn build(path: &str, tol: f64) {
     let options = glory_optics::polydisperse::BuildOptions {
         proxy_angles: proxy,
         angle_nodes: std::env::var("GLORY_NODES").as_deref() != Ok("0"),
+        speculate: std::env::var("GLORY_SPECULATE").as_deref() != Ok("0"),
         ..Default::default()
     };
     let out = glory_optics::polydisperse::build_with_options(&req, &options, &|_| {}).unwrap();

@@ -169,6 +169,40 @@ fn bad_requests_are_refused_before_any_work() {
     assert!(r.estimate().is_err());
 }
 
+/// The proxy stage's speculative full-angle evaluations change nothing in the table, only how many
+/// coefficients are computed: the same values, bit for bit, and the same estimate.
+#[test]
+fn speculation_changes_nothing_but_the_cost() {
+    use glory_optics::polydisperse::{BuildOptions, build_with_options};
+    let dist = Distribution::gamma_eff(4.0, 0.1)
+        .unwrap()
+        .truncate_default(1e-5)
+        .unwrap();
+    let angles: Vec<f64> = (0..201).map(|i| 150.0 + 0.15 * i as f64).collect();
+    let req = request(dist, vec![500.0, 650.0], angles, 1e-3);
+    let with = build_with_options(&req, &BuildOptions::default(), &|_| {}).unwrap();
+    let plain = BuildOptions {
+        speculate: false,
+        ..BuildOptions::default()
+    };
+    let without = build_with_options(&req, &plain, &|_| {}).unwrap();
+    assert_eq!(with.error_estimate, without.error_estimate);
+    for (w, o) in with.wavelengths.iter().zip(&without.wavelengths) {
+        assert_eq!(w.p11, o.p11);
+        assert_eq!(w.dolp, o.dolp);
+        assert_eq!(
+            (w.cext_um2, w.csca_um2, w.g, w.cback_um2_sr),
+            (o.cext_um2, o.csca_um2, o.g, o.cback_um2_sr)
+        );
+        assert!(
+            w.radii < o.radii,
+            "{} radii with speculation, {} without",
+            w.radii,
+            o.radii
+        );
+    }
+}
+
 /// A dense angle grid is served from Chebyshev nodes (fewer than the angles asked for) and the
 /// interpolated table is the single sphere's P11 and −P12/P11 at every requested angle to rounding:
 /// the largest sphere the builder meets (x = 343 at 550 nm) and a small one, 601 angles 150–180°,

@@ -276,6 +276,43 @@ impl BatchEvaluator {
         dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
         Ok(coefficients)
     }
+
+    /// S1, S2 of the last batch's spheres at another table's angles, from the coefficients
+    /// [`Self::evaluate`] computed (not computed again), into `s1`, `s2` as there. The same values
+    /// `evaluate` would give with that table.
+    pub fn resum(
+        &mut self,
+        table: &BatchTable,
+        s1: &mut [Complex64],
+        s2: &mut [Complex64],
+    ) -> Result<(), OpticsError> {
+        let count = self.used.len();
+        let a = table.angles;
+        if s1.len() != count * a || s2.len() != count * a {
+            return Err(OpticsError::InvalidList {
+                name: "s1/s2",
+                reason: format!("output slices must have {} elements", count * a),
+            });
+        }
+        let coefficients = &self.coefficients[..count];
+        if let Some(c) = coefficients.iter().find(|c| c.terms() > table.n_max) {
+            return Err(OpticsError::InvalidList {
+                name: "batch table",
+                reason: format!(
+                    "x = {} needs {} orders, the table has {}",
+                    c.x(),
+                    c.terms(),
+                    table.n_max
+                ),
+            });
+        }
+        let sources = Sources {
+            coefficients,
+            lanes: &self.lanes,
+        };
+        dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
+        Ok(())
+    }
 }
 
 /// Terms of `c` down to `cutoff` of the largest, past Wiscombe's count (all of them if `cutoff` is 0).
@@ -812,6 +849,20 @@ mod tests {
             assert_eq!(c.terms(), d.terms());
             assert_eq!(c.efficiencies(), d.efficiencies());
         }
+        // Summed again at every angle after a batch on a one-angle table: the same sums.
+        let one_angle =
+            BatchTable::new(&AngleSet::from_degrees(&[deg[0]]).unwrap(), n_max, 1 << 30).unwrap();
+        let (mut o1, mut o2) = (
+            vec![Complex64::default(); count],
+            vec![Complex64::default(); count],
+        );
+        bare.evaluate(xs, m, &one_angle, &mut o1, &mut o2).unwrap();
+        let (mut g1, mut g2) = (
+            vec![Complex64::default(); count * a],
+            vec![Complex64::default(); count * a],
+        );
+        bare.resum(&table, &mut g1, &mut g2).unwrap();
+        assert_eq!((&g1, &g2), (&f1, &f2));
         let mut results = vec![("evaluate", e1, e2), ("evaluate without vectors", f1, f2)];
         for (name, build) in builds() {
             // NaN first, so that an angle a build leaves unwritten fails.

@@ -265,6 +265,37 @@ struct Panel {
     err: Vec<f64>,
     /// Σ of the series terms over the panel's radii.
     terms: u64,
+    /// The same span at every angle of the full stage, evaluated from this panel's coefficients
+    /// when it was born (proxy stage only; see [`SPECULATION_SCORE`]).
+    full: Option<Box<Panel>>,
+}
+
+impl Panel {
+    /// The panel's largest share of the allowed error, over the angles and cross-sections.
+    fn score(&self, allowed: &[f64]) -> f64 {
+        self.err
+            .iter()
+            .zip(allowed)
+            .map(|(e, a)| e / a)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A proxy-stage panel born with an error estimate below this share of the allowed error is also
+/// evaluated at every angle of the full stage at once, from the coefficients just computed for it,
+/// and the full stage takes that evaluation if the span survives (exactly what evaluating the span
+/// there would give: same nodes, same coefficient groups). Measured on the glory slice (tolerance
+/// 1e-3): 87 % of the panels born in the proxy stage that survived it were born below 1e-3 and none
+/// born below it was split later (of those born below 3e-3, 154 were); the full stage then computes
+/// the coefficients of only the remaining spans. A panel speculated and later split costs its
+/// full-angle sums in vain (counted in the work); a wrong guess costs time, never accuracy.
+pub const SPECULATION_SCORE: f64 = 1e-3;
+
+/// The full stage a proxy stage speculates for: its [`Wavelength`] and the current allowed errors of
+/// the proxy's angles and cross-sections.
+struct Speculation<'a, 'b> {
+    full: &'a Wavelength<'b>,
+    allowed: &'a [f64],
 }
 
 /// Number of cross-section quantities after the 2J angular ones.
@@ -370,48 +401,82 @@ impl Wavelength<'_> {
     /// Integrate over one panel with the (7, 15) pair.
     fn panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
         let j = self.angles.len();
-        let q = 2 * j + N_CROSS;
-        let mut kron = vec![0.0; q];
-        let mut gauss = vec![0.0; q];
-        let mut one = vec![0.0; q];
-        let mut terms = 0;
-        let nodes = kronrod::nodes(a, b);
         if let Some(table) = self.table {
             // All 15 radii at once against the shared table (`mie::batch`).
-            let xs = nodes.map(|(r, _, _)| self.k * r);
+            let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
             scratch.b1.resize(15 * j, Complex64::default());
             scratch.b2.resize(15 * j, Complex64::default());
             scratch
                 .batch
                 .evaluate(&xs, self.m, table, &mut scratch.b1, &mut scratch.b2)?;
-            let cs = scratch.batch.coefficients();
-            for (i, ((r, wk, wg), c)) in nodes.iter().zip(cs).enumerate() {
-                let pdf = self.dist.pdf(*r)?;
-                let (s1, s2) = (&scratch.b1[i * j..][..j], &scratch.b2[i * j..][..j]);
-                terms += scratch.batch.terms_used()[i] as u64;
-                if *wg == 0.0 {
-                    // A Kronrod-only node: straight into the Kronrod sums.
-                    self.accumulate(*r, pdf * wk, c, s1, s2, &mut kron);
-                    continue;
-                }
-                one.iter_mut().for_each(|v| *v = 0.0);
-                self.accumulate(*r, pdf, c, s1, s2, &mut one);
-                for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&one) {
-                    *k += wk * o;
-                    *g += wg * o;
-                }
-            }
-        } else {
-            for (r, wk, wg) in nodes {
-                let pdf = self.dist.pdf(r)?;
-                one.iter_mut().for_each(|v| *v = 0.0);
-                terms += self.add_radius(r, pdf, scratch, &mut one)?;
-                for i in 0..q {
-                    kron[i] += wk * one[i];
-                    gauss[i] += wg * one[i];
-                }
+            return self.batched_panel(a, b, scratch);
+        }
+        let q = 2 * j + N_CROSS;
+        let (mut kron, mut gauss, mut one) = (vec![0.0; q], vec![0.0; q], vec![0.0; q]);
+        let mut terms = 0;
+        for (r, wk, wg) in kronrod::nodes(a, b) {
+            let pdf = self.dist.pdf(r)?;
+            one.iter_mut().for_each(|v| *v = 0.0);
+            terms += self.add_radius(r, pdf, scratch, &mut one)?;
+            for i in 0..q {
+                kron[i] += wk * one[i];
+                gauss[i] += wg * one[i];
             }
         }
+        Ok(self.finish_panel(a, b, kron, gauss, terms))
+    }
+
+    /// The same span at this wavelength's angles from the coefficients `scratch.batch` holds for its
+    /// nodes (a proxy stage's [`Self::panel`] just computed them); `None` without a table.
+    fn resummed(
+        &self,
+        a: f64,
+        b: f64,
+        scratch: &mut Scratch,
+    ) -> Result<Option<Panel>, OpticsError> {
+        let Some(table) = self.table else {
+            return Ok(None);
+        };
+        let j = self.angles.len();
+        scratch.b1.resize(15 * j, Complex64::default());
+        scratch.b2.resize(15 * j, Complex64::default());
+        scratch
+            .batch
+            .resum(table, &mut scratch.b1, &mut scratch.b2)?;
+        self.batched_panel(a, b, scratch).map(Some)
+    }
+
+    /// The panel from its 15 radii's S1, S2 in `scratch.b1`, `b2` and their coefficients in
+    /// `scratch.batch`.
+    fn batched_panel(&self, a: f64, b: f64, scratch: &Scratch) -> Result<Panel, OpticsError> {
+        let j = self.angles.len();
+        let q = 2 * j + N_CROSS;
+        let (mut kron, mut gauss, mut one) = (vec![0.0; q], vec![0.0; q], vec![0.0; q]);
+        let mut terms = 0;
+        let cs = scratch.batch.coefficients();
+        for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
+            let pdf = self.dist.pdf(*r)?;
+            let (s1, s2) = (&scratch.b1[i * j..][..j], &scratch.b2[i * j..][..j]);
+            terms += scratch.batch.terms_used()[i] as u64;
+            if *wg == 0.0 {
+                // A Kronrod-only node: straight into the Kronrod sums.
+                self.accumulate(*r, pdf * wk, c, s1, s2, &mut kron);
+                continue;
+            }
+            one.iter_mut().for_each(|v| *v = 0.0);
+            self.accumulate(*r, pdf, c, s1, s2, &mut one);
+            for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&one) {
+                *k += wk * o;
+                *g += wg * o;
+            }
+        }
+        Ok(self.finish_panel(a, b, kron, gauss, terms))
+    }
+
+    /// A panel from its Kronrod and Gauss sums: the error estimate |K15 − G7| of i₁ + i₂ at the
+    /// requested angles (carried there by the local interpolation), then of C_ext, C_sca.
+    fn finish_panel(&self, a: f64, b: f64, kron: Vec<f64>, gauss: Vec<f64>, terms: u64) -> Panel {
+        let j = self.angles.len();
         let diff: Vec<f64> = (0..j)
             .map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i])
             .collect();
@@ -422,13 +487,14 @@ impl Wavelength<'_> {
         let mut err: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
         err.push((kron[2 * j] - gauss[2 * j]).abs());
         err.push((kron[2 * j + 1] - gauss[2 * j + 1]).abs());
-        Ok(Panel {
+        Panel {
             a,
             b,
             value: kron,
             err,
             terms,
-        })
+            full: None,
+        }
     }
 }
 
@@ -476,6 +542,9 @@ pub struct BuildOptions {
     /// Evaluate at Chebyshev nodes and interpolate, where that needs fewer angles
     /// ([`AngleInterpolation`]); on by default.
     pub angle_nodes: bool,
+    /// Let the proxy stage evaluate the panels born below [`SPECULATION_SCORE`] for the full stage
+    /// too (the same table, fewer coefficient computations); on by default.
+    pub speculate: bool,
 }
 
 impl Default for BuildOptions {
@@ -484,6 +553,7 @@ impl Default for BuildOptions {
             kernel: AngularKernel::Batched,
             proxy_angles: PROXY_ANGLES,
             angle_nodes: true,
+            speculate: true,
         }
     }
 }
@@ -546,6 +616,7 @@ pub fn build_with_options(
         out.push(integrate_wavelength(
             &wl,
             proxy.as_ref(),
+            options.speculate,
             req.tolerance,
             req.max_panels,
             &report,
@@ -821,14 +892,19 @@ struct Refined {
     error_estimate: f64,
     radii: usize,
     terms: u64,
+    /// Σ terms of the full-stage evaluations speculated on the way (whether their spans survived
+    /// or not), to count in the full stage's work.
+    speculated_terms: u64,
 }
 
 /// Bisect `panels` of `wl`, worst first, until the summed error estimate of every angle's i₁ + i₂
 /// and of C_ext, C_sca is below `tol` of its value (`base`: what the atoms add, in the panels'
 /// layout), or `max_panels` is reached. `progress` gets the fraction of the way, on a log scale, from
-/// the first estimate to the tolerance.
+/// the first estimate to the tolerance. With `full` (a proxy stage), new panels born below
+/// [`SPECULATION_SCORE`] are evaluated for `full` too.
 fn refine(
     wl: &Wavelength<'_>,
+    full: Option<&Wavelength<'_>>,
     mut panels: Vec<Panel>,
     base: &[f64],
     tol: f64,
@@ -836,7 +912,7 @@ fn refine(
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Refined, OpticsError> {
     let j = wl.angles.len();
-    let (mut radii, mut terms) = (0usize, 0u64);
+    let (mut radii, mut terms, mut speculated_terms) = (0usize, 0u64, 0u64);
     let mut first_ratio = None;
     loop {
         // Totals over panels (recomputed: cheap next to the Mie work, and free of drift). The
@@ -869,6 +945,7 @@ fn refine(
                 error_estimate: ratio,
                 radii,
                 terms,
+                speculated_terms,
             });
         }
         if first > tol {
@@ -880,12 +957,7 @@ fn refine(
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let s = p
-                    .err
-                    .iter()
-                    .zip(&allowed)
-                    .map(|(e, a)| e / a)
-                    .fold(0.0, f64::max);
+                let s = p.score(&allowed);
                 // A panel too narrow to split further is left as it is.
                 let splittable = p.b - p.a > 1e-9 * p.b;
                 (if splittable { s } else { 0.0 }, i)
@@ -898,6 +970,7 @@ fn refine(
                 error_estimate: ratio,
                 radii,
                 terms,
+                speculated_terms,
             });
         }
         let cutoff = 0.25 * scored[0].0;
@@ -915,9 +988,17 @@ fn refine(
             halves.push((a, mid));
             halves.push((mid, b));
         }
-        let mut new = evaluate_panels(wl, &halves)?;
+        let speculation = full.map(|full| Speculation {
+            full,
+            allowed: &allowed,
+        });
+        let mut new = evaluate_panels(wl, &halves, speculation.as_ref())?;
         radii += 15 * new.len();
         terms += new.iter().map(|p| p.terms).sum::<u64>();
+        speculated_terms += new
+            .iter()
+            .filter_map(|p| p.full.as_ref().map(|f| f.terms))
+            .sum::<u64>();
         let mut remove = batch;
         remove.sort_unstable_by(|a, b| b.cmp(a));
         for i in remove {
@@ -933,6 +1014,7 @@ fn refine(
 fn integrate_wavelength(
     wl: &Wavelength<'_>,
     proxy: Option<&Wavelength<'_>>,
+    speculate: bool,
     tol: f64,
     max_panels: usize,
     progress: &(dyn Fn(f64) + Sync),
@@ -960,6 +1042,7 @@ fn integrate_wavelength(
         debug_assert!(spans.first().is_none_or(|s| s.0 == r_min));
         debug_assert!(spans.last().is_none_or(|s| s.1 == r_max));
         let mut stage_progress: (f64, f64) = (0.0, 1.0);
+        let (mut ready, mut speculated_terms) = (Vec::new(), 0u64);
         if let Some(pw) = proxy {
             // The atoms in the proxy's layout, for its scale.
             let pj = pw.angles.len();
@@ -969,24 +1052,35 @@ fn integrate_wavelength(
             for atom in wl.dist.atoms() {
                 pterms += pw.add_radius(atom.r_um, atom.weight, &mut ps, &mut base)?;
             }
-            let first = evaluate_panels(pw, &spans)?;
+            let first = evaluate_panels(pw, &spans, None)?;
             let first_radii = 15 * first.len();
             pterms += first.iter().map(|p| p.terms).sum::<u64>();
             let report = |f: f64| progress(0.5 * f);
-            let done = refine(pw, first, &base, tol, max_panels, &report)?;
+            let full = if speculate { Some(wl) } else { None };
+            let done = refine(pw, full, first, &base, tol, max_panels, &report)?;
             radii += first_radii + done.radii;
             pterms += done.terms;
             terms += pterms;
             work += pterms as f64 * pw.angles.evaluations() as f64;
-            spans = done.panels.iter().map(|p| (p.a, p.b)).collect();
-            spans.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            speculated_terms = done.speculated_terms;
+            // The spans it ended with: those evaluated for the full stage already, and the rest.
+            spans.clear();
+            for p in done.panels {
+                match p.full {
+                    Some(f) => ready.push(*f),
+                    None => spans.push((p.a, p.b)),
+                }
+            }
             stage_progress = (0.5, 0.5);
         }
-        let first = evaluate_panels(wl, &spans)?;
-        let mut fterms: u64 = first.iter().map(|p| p.terms).sum();
+        let mut first = evaluate_panels(wl, &spans, None)?;
+        let mut fterms: u64 = first.iter().map(|p| p.terms).sum::<u64>() + speculated_terms;
         radii += 15 * first.len();
+        first.append(&mut ready);
+        // In span order, as one evaluation of every span would give them.
+        first.sort_unstable_by(|a, b| a.a.total_cmp(&b.a));
         let report = |f: f64| progress(stage_progress.0 + stage_progress.1 * f);
-        let done = refine(wl, first, &total, tol, max_panels, &report)?;
+        let done = refine(wl, None, first, &total, tol, max_panels, &report)?;
         radii += done.radii;
         fterms += done.terms;
         terms += fterms;
@@ -1059,13 +1153,26 @@ pub(crate) fn finish_wavelength(
     }
 }
 
-/// Evaluate panels in parallel, one per task, each thread with its own Mie scratch.
-fn evaluate_panels(wl: &Wavelength<'_>, spans: &[(f64, f64)]) -> Result<Vec<Panel>, OpticsError> {
+/// Evaluate panels in parallel, one per task, each thread with its own Mie scratch; with
+/// `speculation`, a panel born below [`SPECULATION_SCORE`] is evaluated for its full stage too.
+fn evaluate_panels(
+    wl: &Wavelength<'_>,
+    spans: &[(f64, f64)],
+    speculation: Option<&Speculation<'_, '_>>,
+) -> Result<Vec<Panel>, OpticsError> {
     spans
         .par_iter()
         .map_init(
             || wl.new_scratch(),
-            |scratch, &(a, b)| wl.panel(a, b, scratch),
+            |scratch, &(a, b)| {
+                let mut p = wl.panel(a, b, scratch)?;
+                if let Some(sp) = speculation {
+                    if p.score(sp.allowed) < SPECULATION_SCORE {
+                        p.full = sp.full.resummed(a, b, scratch)?.map(Box::new);
+                    }
+                }
+                Ok(p)
+            },
         )
         .collect()
 }
