@@ -172,14 +172,29 @@ fn bench(c: &mut Criterion) {
                 coeffs.compute(x, m).unwrap();
             }
         });
-        println!("thread-CPU ms per panel (15 radii): coefficients alone {coef:.3}");
-        for (name, ms, flops) in [
-            ("recurrence", rec, 24.0),
-            ("batch", bat, 8.0),
-            ("faer 15", fa15, 16.0),
-            ("faer 60 / 4", fa60, 16.0),
+        // The batch computes its coefficients eight radii at a time in vector lanes: timed through a
+        // batch against a one-angle table (whose sums are 1/600 of the panel's).
+        let one_angle =
+            BatchTable::new(&AngleSet::from_degrees(&[180.0]).unwrap(), n_max, 1 << 30).unwrap();
+        let (mut o1, mut o2) = (
+            vec![Complex64::default(); 15],
+            vec![Complex64::default(); 15],
+        );
+        let lanes = cpu_ms(|| {
+            batch
+                .evaluate(&xs, m, &one_angle, &mut o1, &mut o2)
+                .unwrap();
+        });
+        println!(
+            "thread-CPU ms per panel (15 radii): coefficients alone {coef:.3} (one by one), {lanes:.3} (lanes)"
+        );
+        for (name, ms, flops, coefficients) in [
+            ("recurrence", rec, 24.0, coef),
+            ("batch", bat, 8.0, lanes),
+            ("faer 15", fa15, 16.0, coef),
+            ("faer 60 / 4", fa60, 16.0, coef),
         ] {
-            let sums = ms - coef;
+            let sums = ms - coefficients;
             println!(
                 "  {name:<12} {ms:.3} ms; sums alone {sums:.3} ms = {:.3} ns per term×angle×radius, {:.1} GFLOP/s of counted work ({flops} flops each)",
                 sums * 1e6 / work,

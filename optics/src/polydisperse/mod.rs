@@ -1166,7 +1166,8 @@ fn evaluate_panels(
             || wl.new_scratch(),
             |scratch, &(a, b)| {
                 let mut p = wl.panel(a, b, scratch)?;
-                if let Some(sp) = speculation {
+                // Only after a batched panel: `resummed` sums the coefficients the batch holds.
+                if let (Some(sp), Some(_)) = (speculation, wl.table) {
                     if p.score(sp.allowed) < SPECULATION_SCORE {
                         p.full = sp.full.resummed(a, b, scratch)?.map(Box::new);
                     }
