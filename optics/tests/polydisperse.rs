@@ -170,7 +170,8 @@ fn bad_requests_are_refused_before_any_work() {
 }
 
 /// The proxy stage's speculative full-angle evaluations change nothing in the table, only how many
-/// coefficients are computed: the same values, bit for bit, and the same estimate.
+/// coefficients are computed: the same values, bit for bit, and the same estimate; and a wavelength
+/// built beside another is the same as built alone.
 #[test]
 fn speculation_changes_nothing_but_the_cost() {
     use glory_optics::polydisperse::{BuildOptions, build_with_options};
@@ -201,6 +202,12 @@ fn speculation_changes_nothing_but_the_cost() {
             o.radii
         );
     }
+    // The two wavelengths ran side by side (WAVELENGTHS_AT_ONCE); the second alone is the same.
+    let mut alone = req.clone();
+    alone.wavelengths_nm = vec![650.0];
+    let alone = build_with_options(&alone, &BuildOptions::default(), &|_| {}).unwrap();
+    assert_eq!(alone.wavelengths[0].p11, with.wavelengths[1].p11);
+    assert_eq!(alone.wavelengths[0].radii, with.wavelengths[1].radii);
 }
 
 /// A dense angle grid is served from Chebyshev nodes (fewer than the angles asked for) and the

@@ -15,9 +15,13 @@
 //! * complex divisions are p·q̄/|q|² instead of Smith's algorithm, and each coefficient is N/(N − iC)
 //!   in one division. Inside the domain |q|² stays within 1e-300…1e300 (the largest, with χₙ at
 //!   x = 1e-6, is about 1e137); a lane whose results are not all finite is recomputed by the scalar
-//!   code anyway.
+//!   code anyway;
+//! * the upward recurrences and the coefficients use fused multiply-adds (not the downward Eₙ
+//!   recurrence: fused, its rounding drifted 1e-12 from the scalar code's over 2·10⁴ orders). Near
+//!   m = 1, where the numerators cancel, the fused form is the more accurate (a 50-digit check in the
+//!   test below).
 //!
-//! The test `lanes_match_the_scalar_coefficients` holds the two to 1e-12.
+//! The test `lanes_match_the_scalar_coefficients` holds the two to 1e-12 (ε/|m − 1| near m = 1).
 
 use num_complex::Complex64;
 

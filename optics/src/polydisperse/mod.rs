@@ -30,10 +30,17 @@
 //! further on every angle, by the same rule, until the tolerance holds there. The reported estimate
 //! is always the second stage's, on every requested angle.
 //!
+//! A proxy-stage panel born with an error estimate below [`SPECULATION_SCORE`] of the allowed error
+//! is at once evaluated at every angle too, from the coefficients just computed for it; the second
+//! stage takes that evaluation if the span survives (bit for bit what evaluating it there would
+//! give), so it computes coefficients only for the remaining spans: on the glory slice 120 375
+//! coefficient computations instead of 169 830, with no speculated panel split later.
+//!
 //! ## Angles
 //! Dense angle grids are evaluated at fewer Chebyshev nodes in θ and interpolated exactly (every
 //! size-averaged angular quantity is a cosine polynomial of bounded degree; [`AngleInterpolation`]):
-//! 601 angles over 150–180° become 303 nodes at x = 343. Each panel's error estimate is carried to
+//! 601 angles over 150–180° become 283 nodes at 550 nm (the 383 orders the sums use up to x = 343).
+//! Each panel's error estimate is carried to
 //! the requested angles by a local interpolation, the final i₁, i₂ by the exact one.
 //!
 //! ## Cost
@@ -42,21 +49,25 @@
 //! ([`AngularKernel::Batched`]) πₙ, τₙ are tabulated once per table in a [`BatchTable`] and a panel's
 //! 15 radii are summed together, a register-blocked matrix product (`mie::batch`); the sums stop at
 //! terms below 1e-9·tolerance of the largest. Panels of a refinement round are evaluated in parallel
-//! (rayon), wavelengths one after another.
+//! (rayon), [`WAVELENGTHS_AT_ONCE`] wavelengths at a time, with scratch buffers kept for the whole
+//! build.
 //!
 //! ## Memory
 //! Bounded whatever the request: each wavelength's table of πₙ ± τₙ is at most
 //! [`BATCH_TABLE_MAX_BYTES`] (256 MiB; beyond it the builder falls back to the recurrence, which
 //! needs no table: 16 bytes × (evaluated angles rounded up to 16) × (n_max rounded up to even + 2),
-//! e.g. 2 MB for the 303 nodes of 601 angles at x ≤ 343), the proxy stage's is smaller; the map from
+//! e.g. 2 MB for the 283 nodes of 601 angles at x ≤ 343), the proxy stage's is smaller; the map from
 //! nodes to requested angles at most [`INTERPOLATION_MAX_BYTES`] (64 MiB; 1.5 MB for 601 angles);
 //! each thread holds 15 × angles × 32 bytes of amplitudes; one wavelength's panels hold at most
-//! `max_panels × (3·angles + 7) × 8` bytes.
+//! `max_panels × (3·angles + 7) × 8` bytes, and a proxy stage's at most that much more for the
+//! full-angle panels it speculated (each counted against the same `max_panels`); two wavelengths are
+//! in flight at once.
 
 mod kronrod;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::OpticsError;
 use crate::distribution::{Moments, TruncatedDistribution};
@@ -72,6 +83,11 @@ pub const INITIAL_PANEL_DX: f64 = 0.5;
 /// on this many of its angles (every radius then costs its coefficients and a few sums), and only the
 /// panels that stage ends with are evaluated at every angle and refined further (BENCHMARKS.md §2).
 pub const PROXY_ANGLES: usize = 24;
+/// Wavelengths integrated at once, each with its panels in parallel: one wavelength's last
+/// refinement rounds hold few panels, and a second one fills the threads they leave idle (on the
+/// 41-wavelength slice the two threads were busy 91 % of the wall time one at a time). Two, not
+/// more: each wavelength in flight holds its panels (memory section of the module docs).
+pub const WAVELENGTHS_AT_ONCE: usize = 2;
 /// Smallest tolerance a table may ask for.
 pub const TOLERANCE_MIN: f64 = 1e-6;
 /// Largest tolerance a table may ask for.
@@ -301,7 +317,8 @@ struct Speculation<'a, 'b> {
 /// Number of cross-section quantities after the 2J angular ones.
 const N_CROSS: usize = 5;
 
-/// Per-thread scratch for evaluating radii.
+/// Per-thread scratch for evaluating radii (the default, empty, holds no buffers).
+#[derive(Default)]
 struct Scratch {
     mie: Mie,
     s1: Vec<Complex64>,
@@ -310,6 +327,27 @@ struct Scratch {
     /// S1, S2 of a panel's 15 radii, radius-major (only with a [`BatchTable`]).
     b1: Vec<Complex64>,
     b2: Vec<Complex64>,
+}
+
+/// Scratches kept for the whole build and lent to each parallel job. rayon's `map_init` makes a new
+/// value for every job it splits a round of panels into, and a scratch holds about 1 MB of buffers
+/// (the lanes', the rows', the amplitudes'), so making them afresh cost a build its allocation, the
+/// zeroing and the first-touch page faults of those buffers again at every round.
+#[derive(Default)]
+struct ScratchPool(std::sync::Mutex<Vec<Scratch>>);
+
+/// A scratch lent from a [`ScratchPool`], given back when dropped.
+struct Lease<'a> {
+    scratch: Scratch,
+    pool: &'a ScratchPool,
+}
+
+impl Drop for Lease<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut pool) = self.pool.0.lock() {
+            pool.push(std::mem::take(&mut self.scratch));
+        }
+    }
 }
 
 /// Everything fixed for one wavelength.
@@ -325,6 +363,8 @@ struct Wavelength<'a> {
     dist: &'a TruncatedDistribution,
     /// When `angles` are Chebyshev nodes standing for the requested angles: the map to them.
     interp: Option<&'a AngleInterpolation>,
+    /// The build's scratches (every stage and wavelength uses the same term cutoff).
+    pool: &'a ScratchPool,
 }
 
 impl Wavelength<'_> {
@@ -395,6 +435,19 @@ impl Wavelength<'_> {
                 .without_coefficient_vectors(),
             b1: Vec::new(),
             b2: Vec::new(),
+        }
+    }
+
+    /// A scratch from the build's pool (or a new one), its amplitudes sized for these angles.
+    fn lease(&self) -> Lease<'_> {
+        let pooled = self.pool.0.lock().ok().and_then(|mut p| p.pop());
+        let mut scratch = pooled.unwrap_or_else(|| self.new_scratch());
+        let a = self.angles.len();
+        scratch.s1.resize(a, Complex64::default());
+        scratch.s2.resize(a, Complex64::default());
+        Lease {
+            scratch,
+            pool: self.pool,
         }
     }
 
@@ -581,8 +634,19 @@ pub fn build_with_options(
         None => None,
     };
     let nw = req.wavelengths_nm.len();
-    let mut out = Vec::with_capacity(nw);
-    for (iw, &l) in req.wavelengths_nm.iter().enumerate() {
+    let pool = ScratchPool::default();
+    // Each wavelength's share of the progress, as f64 bits.
+    let done: Vec<AtomicU64> = (0..nw).map(|_| AtomicU64::new(0)).collect();
+    let report = |iw: usize, f: f64| {
+        done[iw].store(f.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
+        let sum: f64 = done
+            .iter()
+            .map(|d| f64::from_bits(d.load(Ordering::Relaxed)))
+            .sum();
+        progress(sum / nw as f64);
+    };
+    let one = |iw: usize| -> Result<WavelengthResult, OpticsError> {
+        let l = req.wavelengths_nm[iw];
         // The angles each wavelength evaluates: Chebyshev nodes for its own largest order (fewer at
         // the longer wavelengths), or the requested angles; πₙ ± τₙ tabulated for them.
         let n_max = largest_order(req, l);
@@ -605,6 +669,7 @@ pub fn build_with_options(
             term_cutoff: term_cutoff(req.tolerance),
             dist: &req.distribution,
             interp: interp.as_ref(),
+            pool: &pool,
         };
         let proxy = proxy_set.as_ref().map(|set| Wavelength {
             angles: set,
@@ -612,16 +677,26 @@ pub fn build_with_options(
             interp: None,
             ..wl
         });
-        let report = |f: f64| progress((iw as f64 + f.clamp(0.0, 1.0)) / nw as f64);
-        out.push(integrate_wavelength(
+        let result = integrate_wavelength(
             &wl,
             proxy.as_ref(),
             options.speculate,
             req.tolerance,
             req.max_panels,
-            &report,
-        )?);
-        progress((iw + 1) as f64 / nw as f64);
+            &|f| report(iw, f),
+        )?;
+        report(iw, 1.0);
+        Ok(result)
+    };
+    // [`WAVELENGTHS_AT_ONCE`] wavelengths at a time, each with its panels in parallel.
+    let mut out = Vec::with_capacity(nw);
+    let order: Vec<usize> = (0..nw).collect();
+    for group in order.chunks(WAVELENGTHS_AT_ONCE) {
+        let results: Vec<Result<WavelengthResult, OpticsError>> =
+            group.par_iter().map(|&iw| one(iw)).collect();
+        for r in results {
+            out.push(r?);
+        }
     }
     let error_estimate = out.iter().map(|w| w.error_estimate).fold(0.0, f64::max);
     Ok(SizeAveragedTable {
@@ -1163,8 +1238,9 @@ fn evaluate_panels(
     spans
         .par_iter()
         .map_init(
-            || wl.new_scratch(),
-            |scratch, &(a, b)| {
+            || wl.lease(),
+            |lease, &(a, b)| {
+                let scratch = &mut lease.scratch;
                 let mut p = wl.panel(a, b, scratch)?;
                 // Only after a batched panel: `resummed` sums the coefficients the batch holds.
                 if let (Some(sp), Some(_)) = (speculation, wl.table) {
