@@ -714,9 +714,9 @@ fn largest_order(req: &TableRequest, l: f64) -> usize {
 }
 
 /// The highest order the angular sums use at vacuum wavelength `l` (nm), for the Chebyshev nodes:
-/// the most terms any of eight droplets at the top of the range, 0.25 apart in x, keeps under the sums' cutoff
-/// ([`term_cutoff`]; the count moves by a term or two with the resonances), plus a margin of 4, at
-/// most `n_max`. The coefficients themselves run on to 1e-22 of the largest term, about 10 % more
+/// the most terms any of eight droplets at the top of the range, 0.25 apart in x, keeps under the
+/// sums' cutoff ([`term_cutoff`]; the count moves by a term or two with the resonances), plus a
+/// margin of 4, at most `n_max`. The coefficients themselves run on to 1e-22 of the largest term, about 10 % more
 /// orders at x = 343 (421 against 379 here); those orders add below 1e-12 of the sums, and the nodes'
 /// own margin (10 + 12 (2Nℓ)^⅓ beyond degree 2Nℓ) covers a component a few orders higher.
 fn largest_summed_order(req: &TableRequest, l: f64, n_max: usize) -> Result<usize, OpticsError> {
