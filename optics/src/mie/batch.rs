@@ -224,13 +224,7 @@ impl BatchEvaluator {
         s1: &mut [Complex64],
         s2: &mut [Complex64],
     ) -> Result<&[MieCoefficients], OpticsError> {
-        let a = table.angles;
-        if s1.len() != xs.len() * a || s2.len() != xs.len() * a {
-            return Err(OpticsError::InvalidList {
-                name: "s1/s2",
-                reason: format!("output slices must have {} elements", xs.len() * a),
-            });
-        }
+        check_outputs(xs.len(), table, s1, s2)?;
         if self.coefficients.len() < xs.len() {
             self.coefficients
                 .resize_with(xs.len(), MieCoefficients::default);
@@ -247,21 +241,8 @@ impl BatchEvaluator {
         {
             compute_lanes(group, m, self.term_cutoff, !self.skip_vectors, cs, lanes)?;
         }
-        for (c, &x) in self.coefficients.iter().zip(xs) {
-            if c.terms() > table.n_max {
-                return Err(OpticsError::InvalidList {
-                    name: "batch table",
-                    reason: format!(
-                        "x = {x} needs {} orders, the table has {}",
-                        c.terms(),
-                        table.n_max
-                    ),
-                });
-            }
-        }
-        let coefficients = &self.coefficients[..xs.len()];
         self.used.clear();
-        for c in coefficients {
+        for c in &self.coefficients[..xs.len()] {
             // The lanes' count, or the same test on the stored terms for a sphere the scalar code
             // recomputed.
             let used = c
@@ -269,12 +250,8 @@ impl BatchEvaluator {
                 .map_or_else(|| trimmed_terms(c, self.term_cutoff), |s| s.trimmed);
             self.used.push(used);
         }
-        let sources = Sources {
-            coefficients,
-            lanes: &self.lanes,
-        };
-        dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
-        Ok(coefficients)
+        self.resum(table, s1, s2)?;
+        Ok(&self.coefficients[..xs.len()])
     }
 
     /// S1, S2 of the last batch's spheres at another table's angles, from the coefficients
@@ -287,13 +264,7 @@ impl BatchEvaluator {
         s2: &mut [Complex64],
     ) -> Result<(), OpticsError> {
         let count = self.used.len();
-        let a = table.angles;
-        if s1.len() != count * a || s2.len() != count * a {
-            return Err(OpticsError::InvalidList {
-                name: "s1/s2",
-                reason: format!("output slices must have {} elements", count * a),
-            });
-        }
+        check_outputs(count, table, s1, s2)?;
         let coefficients = &self.coefficients[..count];
         if let Some(c) = coefficients.iter().find(|c| c.terms() > table.n_max) {
             return Err(OpticsError::InvalidList {
@@ -313,6 +284,23 @@ impl BatchEvaluator {
         dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
         Ok(())
     }
+}
+
+/// Refuses `s1`, `s2` that do not hold the angles of `table` for `count` spheres.
+fn check_outputs(
+    count: usize,
+    table: &BatchTable,
+    s1: &[Complex64],
+    s2: &[Complex64],
+) -> Result<(), OpticsError> {
+    let a = table.angles;
+    if s1.len() != count * a || s2.len() != count * a {
+        return Err(OpticsError::InvalidList {
+            name: "s1/s2",
+            reason: format!("output slices must have {} elements", count * a),
+        });
+    }
+    Ok(())
 }
 
 /// Terms of `c` down to `cutoff` of the largest, past Wiscombe's count (all of them if `cutoff` is 0).

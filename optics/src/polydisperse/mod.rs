@@ -989,7 +989,7 @@ fn refine(
     let j = wl.angles.len();
     let (mut radii, mut terms, mut speculated_terms) = (0usize, 0u64, 0u64);
     let mut first_ratio = None;
-    loop {
+    let error_estimate = loop {
         // Totals over panels (recomputed: cheap next to the Mie work, and free of drift). The
         // error estimate is the plain sum of the panels' |K15 − G7|. (Adding them in quadrature,
         // as if unresolved Mie ripple gave errors of random sign, underestimates the error at
@@ -1015,13 +1015,7 @@ fn refine(
             .fold(0.0, f64::max);
         let first = *first_ratio.get_or_insert(ratio);
         if ratio <= tol || panels.len() >= max_panels {
-            return Ok(Refined {
-                panels,
-                error_estimate: ratio,
-                radii,
-                terms,
-                speculated_terms,
-            });
+            break ratio;
         }
         if first > tol {
             progress(((first / ratio).ln() / (first / tol).ln()).clamp(0.0, 0.99));
@@ -1040,13 +1034,7 @@ fn refine(
             .collect();
         scored.sort_unstable_by(|x, y| y.0.total_cmp(&x.0));
         if scored[0].0 == 0.0 {
-            return Ok(Refined {
-                panels,
-                error_estimate: ratio,
-                radii,
-                terms,
-                speculated_terms,
-            });
+            break ratio;
         }
         let cutoff = 0.25 * scored[0].0;
         let room = max_panels.saturating_sub(panels.len()).max(1);
@@ -1080,7 +1068,14 @@ fn refine(
             panels.swap_remove(i);
         }
         panels.append(&mut new);
-    }
+    };
+    Ok(Refined {
+        panels,
+        error_estimate,
+        radii,
+        terms,
+        speculated_terms,
+    })
 }
 
 /// One wavelength: the atoms exactly, the continuous part by [`refine`] — first, when the request
