@@ -299,24 +299,21 @@ fn report_41(slow: bool, full: bool) {
         );
     };
     glory_41();
-    let (t, c) = (Instant::now(), cpu_seconds());
-    let all = one_thread(|| scatrs_p11(1e-3, &wl, WATER));
-    let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
-    let p: Vec<&Vec<f64>> = check.iter().map(|&i| &all[i]).collect();
-    println!(
-        "  scatrs rtol 1e-3, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}",
-        worst(&p)
-    );
-    if full {
-        // Everything at all 41 wavelengths, glory again at the end to bracket the machine's speed.
+    // scatrs at all 41 wavelengths, one thread, timed and checked at 380 and 780 nm.
+    let scatrs_41 = |rtol: f64| {
         let (t, c) = (Instant::now(), cpu_seconds());
-        let five = one_thread(|| scatrs_p11(1e-5, &wl, WATER));
+        let all = one_thread(|| scatrs_p11(rtol, &wl, WATER));
         let (s, c) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
-        let p: Vec<&Vec<f64>> = check.iter().map(|&i| &five[i]).collect();
+        let p: Vec<&Vec<f64>> = check.iter().map(|&i| &all[i]).collect();
         println!(
-            "  scatrs rtol 1e-5, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}",
+            "  scatrs rtol {rtol:.0e}, 41 wavelengths (1 thread)     {s:>8.2} s wall {c:>8.2} s CPU   max {:.2e}",
             worst(&p)
         );
+    };
+    scatrs_41(1e-3);
+    if full {
+        // Everything at all 41 wavelengths, glory again at the end to bracket the machine's speed.
+        scatrs_41(1e-5);
         if let Ok(python) = std::env::var("GLORY_PYTHON") {
             let (t, mut own) = (Instant::now(), 0.0);
             let mut p = Vec::new();

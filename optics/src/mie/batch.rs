@@ -653,34 +653,11 @@ fn poles(
     }
     let a = table.angles;
     for (k, (c, &u)) in coefficients.iter().zip(used).enumerate() {
-        if let Some(t) = c.sums.filter(|t| t.trimmed == u) {
+        let (fwd, back) = match c.sums.filter(|t| t.trimmed == u) {
             // From the lanes: 2 S(0°) and −2 S1(180°) over the same terms.
-            let (fwd, back) = (0.5 * t.forward_trimmed, -0.5 * t.back_trimmed);
-            for &i in &table.forward {
-                s1[k * a + i] = fwd;
-                s2[k * a + i] = fwd;
-            }
-            for &i in &table.backward {
-                s1[k * a + i] = back;
-                s2[k * a + i] = -back;
-            }
-            continue;
-        }
-        // Odd and even orders in separate sums (σ = +1, −1), so that the additions do not wait on
-        // each other.
-        let zero = Complex64::new(0.0, 0.0);
-        let (mut fwd, mut odd, mut even) = ([zero; 2], zero, zero);
-        let (ca, cb) = (&c.a()[..u], &c.b()[..u]);
-        for (i, (pa, pb)) in ca.chunks(2).zip(cb.chunks(2)).enumerate() {
-            let w = (2 * i) as f64 + 1.5;
-            fwd[0] += w * (pa[0] + pb[0]);
-            odd += w * (pa[0] - pb[0]);
-            if let (Some(a1), Some(b1)) = (pa.get(1), pb.get(1)) {
-                fwd[1] += (w + 1.0) * (a1 + b1);
-                even += (w + 1.0) * (a1 - b1);
-            }
-        }
-        let (fwd, back) = (fwd[0] + fwd[1], odd - even);
+            Some(t) => (0.5 * t.forward_trimmed, -0.5 * t.back_trimmed),
+            None => pole_sums(&c.a()[..u], &c.b()[..u]),
+        };
         for &i in &table.forward {
             s1[k * a + i] = fwd;
             s2[k * a + i] = fwd;
@@ -690,6 +667,23 @@ fn poles(
             s2[k * a + i] = -back;
         }
     }
+}
+
+/// S(0°) and S1(180°) of the coefficients `a`, `b` (BH 4.48 with ½cₙ(2n+1)·… = n + ½). Odd and
+/// even orders in separate sums (σ = +1, −1), so that the additions do not wait on each other.
+fn pole_sums(a: &[Complex64], b: &[Complex64]) -> (Complex64, Complex64) {
+    let zero = Complex64::new(0.0, 0.0);
+    let (mut fwd, mut odd, mut even) = ([zero; 2], zero, zero);
+    for (i, (pa, pb)) in a.chunks(2).zip(b.chunks(2)).enumerate() {
+        let w = (2 * i) as f64 + 1.5;
+        fwd[0] += w * (pa[0] + pb[0]);
+        odd += w * (pa[0] - pb[0]);
+        if let (Some(a1), Some(b1)) = (pa.get(1), pb.get(1)) {
+            fwd[1] += (w + 1.0) * (a1 + b1);
+            even += (w + 1.0) * (a1 - b1);
+        }
+    }
+    (fwd[0] + fwd[1], odd - even)
 }
 
 /// One build's kernel shapes: singles W angles (tail WT) × R spheres, pairs the same with the P
