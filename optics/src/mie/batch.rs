@@ -17,7 +17,9 @@
 //! block's orders are one contiguous run (about (n_max + 3) × 256 bytes: 69 kB at n_max = 268, x = 200). The
 //! blocks are outermost and a block's orders are taken in chunks of 64 (16 kB, which stays in L1
 //! while every group of R spheres of the batch runs over it, their partial sums waiting in memory);
-//! the coefficient rows of the whole batch are filled once. With 4 FMAs per sphere, order and
+//! the coefficient rows of the whole batch, order-major with the spheres side by side, are written
+//! by the coefficient lanes straight into that layout (no copy between the two). With 4 FMAs per
+//! sphere, order and
 //! register the kernel is bound by loads unless a table register serves several spheres and a
 //! broadcast coefficient several registers: the AVX-512 build takes 16 angles (two registers) × 3
 //! spheres, the AVX2 build 8 angles (two registers) × 1 sphere (`run_avx512`, `run_avx2`).
@@ -35,8 +37,9 @@ use num_complex::Complex64;
 
 use super::amplitudes::{Fused, MulAdd, Plain};
 use super::angles::AngleSet;
-use super::coefficient_lanes::{LANES, LaneScratch, compute_lanes};
+use super::coefficient_lanes::{LANES, LaneRow, LaneScratch, RowSink, compute_lanes};
 use super::coefficients::MieCoefficients;
+use super::coefficients::max_order;
 use crate::OpticsError;
 
 /// Columns per stored block (two AVX-512 registers of f64).
@@ -67,8 +70,6 @@ pub struct BatchTable {
     forward: Vec<usize>,
     backward: Vec<usize>,
     angles: usize,
-    /// ½cₙ = (2n+1)/(2n(n+1)) for n = 1…`n_max`, so that filling the rows takes no division.
-    half_c: Vec<f64>,
 }
 
 impl BatchTable {
@@ -129,12 +130,6 @@ impl BatchTable {
             forward: angles.forward.clone(),
             backward: angles.backward.clone(),
             angles: angles.len(),
-            half_c: (1..=n_max)
-                .map(|n| {
-                    let n = n as f64;
-                    (2.0 * n + 1.0) / (2.0 * n * (n + 1.0))
-                })
-                .collect(),
         })
     }
 
@@ -171,7 +166,12 @@ pub struct BatchEvaluator {
     coefficients: Vec<MieCoefficients>,
     /// Terms of each sphere that enter the angular sums.
     used: Vec<usize>,
-    rows: Vec<Row>,
+    /// The kernels' rows of the last batch, written by the lanes (see [`Rows`]).
+    rows: Vec<LaneRow>,
+    /// Groups of [`LANES`] slots per order in `rows`.
+    stride: usize,
+    /// The last order each group's lanes reached in the last batch.
+    reached: Vec<usize>,
     /// Relative size below which the angular sums stop (0: every term the coefficients keep).
     term_cutoff: f64,
     /// One per group of [`LANES`] spheres of a batch: the rows are filled from them.
@@ -229,17 +229,36 @@ impl BatchEvaluator {
             self.coefficients
                 .resize_with(xs.len(), MieCoefficients::default);
         }
-        // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`).
+        // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`), each
+        // group writing its rows of the kernels straight into `rows`.
         let groups = xs.len().div_ceil(LANES);
         if self.lanes.len() < groups {
             self.lanes.resize_with(groups, LaneScratch::default);
         }
-        for ((group, cs), lanes) in xs
+        // Slots for every sphere a kernel group of up to MAX_R touches (an extra group of zero rows
+        // where the last kernel group runs past the last lane group), orders for the top order, the
+        // pairs kernel's rounding up to even and a last order of padding (see `Rows`).
+        let stride = xs.len().next_multiple_of(MAX_R).div_ceil(LANES);
+        let orders = xs.iter().map(|&x| max_order(x)).max().unwrap_or(1) + 3;
+        if self.rows.len() < orders * stride {
+            self.rows.resize(orders * stride, [[0.0; 4]; LANES]);
+        }
+        self.stride = stride;
+        self.reached.clear();
+        for (g, ((group, cs), lanes)) in xs
             .chunks(LANES)
             .zip(self.coefficients.chunks_mut(LANES))
             .zip(&mut self.lanes)
+            .enumerate()
         {
-            compute_lanes(group, m, self.term_cutoff, !self.skip_vectors, cs, lanes)?;
+            let sink = RowSink {
+                rows: &mut self.rows,
+                stride,
+                group: g,
+            };
+            let vectors = !self.skip_vectors;
+            let r = compute_lanes(group, m, self.term_cutoff, vectors, cs, lanes, Some(sink))?;
+            self.reached.push(r);
         }
         self.used.clear();
         for c in &self.coefficients[..xs.len()] {
@@ -249,6 +268,32 @@ impl BatchEvaluator {
                 .sums
                 .map_or_else(|| trimmed_terms(c, self.term_cutoff), |s| s.trimmed);
             self.used.push(used);
+        }
+        // Every row a kernel reads is this batch's: zero each group's orders past those its lanes
+        // reached (another group's spheres may run longer), and the extra group's; then the rows of
+        // the spheres the scalar code recomputed, from their coefficients.
+        let last = self
+            .reached
+            .iter()
+            .chain(&self.used)
+            .copied()
+            .max()
+            .unwrap_or(0);
+        let top = (last + 1).min(orders - 1);
+        for g in 0..stride {
+            let from = self.reached.get(g).copied().unwrap_or(0);
+            for n in from..top {
+                self.rows[n * stride + g] = [[0.0; 4]; LANES];
+            }
+        }
+        for (i, (c, &u)) in self.coefficients[..xs.len()]
+            .iter()
+            .zip(&self.used)
+            .enumerate()
+        {
+            if c.sums.is_none() {
+                write_rows(&mut self.rows, stride, i, c, u, top);
+            }
         }
         self.resum(table, s1, s2)?;
         Ok(&self.coefficients[..xs.len()])
@@ -279,9 +324,10 @@ impl BatchEvaluator {
         }
         let sources = Sources {
             coefficients,
-            lanes: &self.lanes,
+            rows: self.rows.as_flattened(),
+            stride: self.stride * LANES,
         };
-        dispatch(sources, &self.used, table, &mut self.rows, s1, s2);
+        dispatch(sources, &self.used, table, s1, s2);
         Ok(())
     }
 }
@@ -316,88 +362,51 @@ pub(crate) fn trimmed_terms(c: &MieCoefficients, cutoff: f64) -> usize {
         .unwrap_or(c.terms())
 }
 
-/// Where a batch's coefficients are: the spheres' [`MieCoefficients`], and for those the lanes
-/// computed (`sums` set) the lanes' scratch too, group i of [`LANES`] spheres in `lanes[i]`.
+/// The largest number of spheres a kernel takes at once in any build (the R of `build!`).
+const MAX_R: usize = 3;
+
+/// What the kernels read: the spheres' coefficients (for the poles) and the rows of the batched
+/// sums, order-major: sphere s at order n (1-based) is `rows[(n − 1)·stride + s]` (`stride` a
+/// multiple of [`LANES`]; the lanes write groups of eight spheres side by side, [`RowSink`]). A
+/// sphere's rows past its `used` terms are zero, and so are the slots past the batch's spheres, up to
+/// the longest sphere's terms + 1 (the pairs kernel takes orders two at a time); one more order of
+/// rows is there so that every sphere's chunk of `stride` rows is whole.
 #[derive(Clone, Copy)]
 struct Sources<'a> {
     coefficients: &'a [MieCoefficients],
-    lanes: &'a [LaneScratch],
+    rows: &'a [Row],
+    stride: usize,
 }
 
-/// Append to `rows` the rows of spheres `first..first + R` of `src` (the missing ones zero) for
-/// `orders` orders, sphere r with its first `used[r]` terms: row n·R + r of the group's run is
-/// sphere r at order n+1. A sphere the lanes computed is read from them (its `a`, `b` may be empty).
-#[inline(always)]
-fn push_rows<const R: usize>(
-    src: Sources<'_>,
-    first: usize,
-    used: &[usize],
-    orders: usize,
-    half_c: &[f64],
-    rows: &mut Vec<Row>,
+/// The rows of sphere `s` from its coefficient vectors, ½cₙ(aₙ ± bₙ) for n ≤ `used` and zero after,
+/// up to order `top` (a sphere the lanes did not compute, or the scalar code recomputed).
+fn write_rows(
+    rows: &mut [LaneRow],
+    stride: usize,
+    s: usize,
+    c: &MieCoefficients,
+    used: usize,
+    top: usize,
 ) {
-    let start = rows.len();
-    rows.resize(start + orders * R, [0.0; 4]);
-    let run = &mut rows[start..];
-    let group = &src.coefficients[first..(first + R).min(src.coefficients.len())];
-    // Order by order across the group's spheres: the lanes hold an order's coefficients of eight
-    // spheres in one cache line per part, which a sphere-by-sphere copy would read R times.
-    let lanes: [Option<(&LaneScratch, usize)>; R] = std::array::from_fn(|r| {
-        let s = first + r;
-        group
-            .get(r)
-            .filter(|c| c.sums.is_some())
-            .and_then(|_| src.lanes.get(s / LANES))
-            .map(|l| (l, s % LANES))
-    });
-    let top = used.iter().copied().max().unwrap_or(0);
-    for (n, (rs, &h)) in run.chunks_exact_mut(R).zip(half_c).take(top).enumerate() {
-        for (r, ((row, c), &u)) in rs.iter_mut().zip(group).zip(used).enumerate() {
-            if n >= u {
-                continue;
+    let (g, l) = (s / LANES, s % LANES);
+    for n in 0..top {
+        rows[n * stride + g][l] = match (c.a().get(n), c.b().get(n)) {
+            (Some(&a), Some(&b)) if n < used => {
+                let nf = (n + 1) as f64;
+                let h = (2.0 * nf + 1.0) / (2.0 * nf * (nf + 1.0));
+                let (p, m) = (h * (a + b), h * (a - b));
+                [p.re, p.im, m.re, m.im]
             }
-            *row = match lanes[r] {
-                Some((lanes, l)) => lanes.row(n + 1, l),
-                None => {
-                    let (a, b) = (c.a()[n], c.b()[n]);
-                    let (p, m) = (h * (a + b), h * (a - b));
-                    [p.re, p.im, m.re, m.im]
-                }
-            };
-        }
-    }
-}
-
-/// The groups of R spheres of a batch, each as (index, spheres in it, terms its kernel runs, orders
-/// its rows hold: `terms`, rounded up to even if `even`, for the pairs kernel).
-fn groups<const R: usize>(
-    used: &[usize],
-    even: bool,
-) -> impl Iterator<Item = (usize, usize, usize, usize)> + '_ {
-    used.chunks(R).enumerate().map(move |(g, gu)| {
-        let terms = gu.iter().copied().max().unwrap_or(0);
-        let orders = if even {
-            terms.next_multiple_of(2)
-        } else {
-            terms
+            _ => [0.0; 4],
         };
-        (g, gu.len(), terms, orders)
-    })
+    }
 }
 
-/// The rows of every group of R spheres, one run after another in group order.
-#[inline(always)]
-fn fill_rows<const R: usize>(
-    src: Sources<'_>,
-    used: &[usize],
-    even: bool,
-    half_c: &[f64],
-    rows: &mut Vec<Row>,
-) {
-    rows.clear();
-    for (g, len, _, orders) in groups::<R>(used, even) {
-        push_rows::<R>(src, g * R, &used[g * R..g * R + len], orders, half_c, rows);
-    }
+/// The groups of R spheres of a batch, each as (index, spheres in it, terms its kernel runs).
+fn groups<const R: usize>(used: &[usize]) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+    used.chunks(R)
+        .enumerate()
+        .map(move |(g, gu)| (g, gu.len(), gu.iter().copied().max().unwrap_or(0)))
 }
 
 /// The columns of a block of `count` real ones, as (start, true for a tail of width WT): W at a time
@@ -427,9 +436,7 @@ trait Kind<M: MulAdd, const W: usize, const R: usize> {
     /// A kernel's sums for its R spheres.
     type Acc: Copy;
     const ZERO: Self::Acc;
-    /// Whether the rows hold an even number of orders (the pairs kernel takes them by two).
-    const EVEN: bool;
-    fn kernel(rows: &[Row], terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc;
+    fn kernel(rows: &[Row], stride: usize, terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc;
     #[allow(clippy::too_many_arguments)]
     fn store(
         s: &Self::Acc,
@@ -450,18 +457,24 @@ struct Pairs;
 impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
     type Acc = [[[f64; W]; 4]; R];
     const ZERO: Self::Acc = [[[0.0; W]; 4]; R];
-    const EVEN: bool = false;
-    /// W angles × R spheres, `rows[n·R + r]` the coefficients of sphere r at order n+1, `block` the
-    /// block's table from the first of the W columns; adds to `s` (S₊ re, im, S₋ re, im) per sphere.
-    /// Iterators only in the loop: a bounds check there would make LLVM store the accumulators to
-    /// memory at every order (measured: it then ran slower than the recurrence).
+    /// W angles × R spheres, `rows[n·stride + r]` the coefficients of sphere r at order n+1, `block`
+    /// the block's table from the first of the W columns; adds to `s` (S₊ re, im, S₋ re, im) per
+    /// sphere. Iterators only in the loop: a bounds check there would make LLVM store the
+    /// accumulators to memory at every order (measured: it then ran slower than the recurrence).
     #[inline(always)]
-    fn kernel(rows: &[Row], terms: usize, block: &[f64], mut s: Self::Acc) -> Self::Acc {
+    fn kernel(
+        rows: &[Row],
+        stride: usize,
+        terms: usize,
+        block: &[f64],
+        mut s: Self::Acc,
+    ) -> Self::Acc {
         for (tab, c) in block
             .chunks_exact(2 * PAD)
-            .zip(rows.chunks_exact(R))
+            .zip(rows.chunks_exact(stride))
             .take(terms)
         {
+            let c = &c[..R];
             let u: [f64; W] = std::array::from_fn(|j| tab[j]);
             let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
             for (sr, cr) in s.iter_mut().zip(c) {
@@ -502,19 +515,25 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
 impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
     type Acc = [[[f64; W]; 8]; R];
     const ZERO: Self::Acc = [[[0.0; W]; 8]; R];
-    const EVEN: bool = true;
     /// As the singles kernel, with S₊, S₋ at −μ after those at +μ (8 per sphere); orders two at a
-    /// time, n odd (σ = +1) then n + 1 (σ = −1), so `rows` holds an even number of orders.
+    /// time, n odd (σ = +1) then n + 1 (σ = −1), so a sphere's rows are zero one order past its terms.
     #[inline(always)]
-    fn kernel(rows: &[Row], terms: usize, block: &[f64], mut s: Self::Acc) -> Self::Acc {
+    fn kernel(
+        rows: &[Row],
+        stride: usize,
+        terms: usize,
+        block: &[f64],
+        mut s: Self::Acc,
+    ) -> Self::Acc {
         for (tab, c) in block
             .chunks_exact(4 * PAD)
-            .zip(rows.chunks_exact(2 * R))
+            .zip(rows.chunks_exact(2 * stride))
             .take(terms.div_ceil(2))
         {
+            let (odd, even) = (&c[..R], &c[stride..stride + R]);
             let u: [f64; W] = std::array::from_fn(|j| tab[j]);
             let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-            for (sr, cr) in s.iter_mut().zip(&c[..R]) {
+            for (sr, cr) in s.iter_mut().zip(odd) {
                 let [pr, pi, mr, mi] = *cr;
                 for j in 0..W {
                     sr[0][j] = M::ma(pr, u[j], sr[0][j]);
@@ -529,7 +548,7 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
             }
             let u: [f64; W] = std::array::from_fn(|j| tab[2 * PAD + j]);
             let v: [f64; W] = std::array::from_fn(|j| tab[3 * PAD + j]);
-            for (sr, cr) in s.iter_mut().zip(&c[R..]) {
+            for (sr, cr) in s.iter_mut().zip(even) {
                 let [pr, pi, mr, mi] = *cr;
                 for j in 0..W {
                     sr[0][j] = M::ma(pr, u[j], sr[0][j]);
@@ -574,7 +593,7 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
-    rows: &[Row],
+    src: Sources<'_>,
     used: &[usize],
     block: &[f64],
     col: usize,
@@ -587,18 +606,17 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
     acc.clear();
     acc.resize(used.len().div_ceil(R), K::ZERO);
     let top = used.iter().copied().max().unwrap_or(0);
+    let stride = src.stride;
     for k0 in (0..top).step_by(ORDER_CHUNK) {
-        let mut run = rows;
-        for ((_, _, terms, orders), a) in groups::<R>(used, K::EVEN).zip(acc.iter_mut()) {
-            let (mine, rest) = run.split_at(orders * R);
-            run = rest;
+        for ((g, _, terms), a) in groups::<R>(used).zip(acc.iter_mut()) {
             if terms > k0 {
                 let n = (terms - k0).min(ORDER_CHUNK);
-                *a = K::kernel(&mine[k0 * R..], n, &block[col + k0 * 2 * PAD..], *a);
+                let rows = &src.rows[k0 * stride + g * R..];
+                *a = K::kernel(rows, stride, n, &block[col + k0 * 2 * PAD..], *a);
             }
         }
     }
-    for ((g, len, _, _), a) in groups::<R>(used, K::EVEN).zip(acc.iter()) {
+    for ((g, len, _), a) in groups::<R>(used).zip(acc.iter()) {
         K::store(a, len, g, at, table, s1, s2);
     }
 }
@@ -606,35 +624,33 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
 /// The blocks `first..first + blocks` (holding `count` angles of kind K) against every group of R
 /// spheres, blocks outermost and the orders of a block in chunks of [`ORDER_CHUNK`], so that a
 /// block's chunk is read from L1 by all the groups (a whole block, 69 kB at n_max = 268, would not
-/// fit; a whole table of 600 angles, 2.6 MB, not even L2); the coefficient rows of the whole batch
-/// (32 bytes per order and sphere) are filled once and stream from L2. W angles per kernel, a last
-/// ≤ WT with the narrower one.
+/// fit; a whole table of 600 angles, 2.6 MB, not even L2); the coefficient rows (32 bytes per order
+/// and sphere, written by the lanes) stream from L2. W angles per kernel, a last ≤ WT with the
+/// narrower one.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     src: Sources<'_>,
     used: &[usize],
     table: &BatchTable,
-    rows: &mut Vec<Row>,
     (first, blocks, count): (usize, usize, usize),
     s1: &mut [Complex64],
     s2: &mut [Complex64],
 ) where
     K: Kind<M, W, R> + Kind<M, WT, R>,
 {
+    const { assert!(R <= MAX_R) };
     if blocks == 0 {
         return;
     }
-    fill_rows::<R>(src, used, <K as Kind<M, W, R>>::EVEN, &table.half_c, rows);
     let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
     for b in 0..blocks {
         let block = table.block(first + b);
         for (col, tail) in columns::<W, WT>((count - b * PAD).min(PAD)) {
             let at = b * PAD + col;
             if tail {
-                column_run::<M, K, WT, R>(rows, used, block, col, at, table, &mut acc_tail, s1, s2);
+                column_run::<M, K, WT, R>(src, used, block, col, at, table, &mut acc_tail, s1, s2);
             } else {
-                column_run::<M, K, W, R>(rows, used, block, col, at, table, &mut acc, s1, s2);
+                column_run::<M, K, W, R>(src, used, block, col, at, table, &mut acc, s1, s2);
             }
         }
     }
@@ -695,14 +711,13 @@ macro_rules! build {
             src: Sources<'_>,
             u: &[usize],
             t: &BatchTable,
-            rows: &mut Vec<Row>,
             s1: &mut [Complex64],
             s2: &mut [Complex64],
         ) {
             let singles = (t.pair_blocks, t.single_blocks, t.singles.len());
-            run_kind::<$m, Singles, $ws, $wst, $rs>(src, u, t, rows, singles, s1, s2);
+            run_kind::<$m, Singles, $ws, $wst, $rs>(src, u, t, singles, s1, s2);
             let pairs = (0, t.pair_blocks, t.pairs.len());
-            run_kind::<$m, Pairs, $wp, $wpt, $rp>(src, u, t, rows, pairs, s1, s2);
+            run_kind::<$m, Pairs, $wp, $wpt, $rp>(src, u, t, pairs, s1, s2);
             poles(src.coefficients, u, t, s1, s2);
         }
     };
@@ -750,7 +765,6 @@ fn dispatch(
     c: Sources<'_>,
     u: &[usize],
     t: &BatchTable,
-    rows: &mut Vec<Row>,
     s1: &mut [Complex64],
     s2: &mut [Complex64],
 ) {
@@ -760,15 +774,15 @@ fn dispatch(
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { run_avx512(c, u, t, rows, s1, s2) };
+            return unsafe { run_avx512(c, u, t, s1, s2) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { run_avx2(c, u, t, rows, s1, s2) };
+            return unsafe { run_avx2(c, u, t, s1, s2) };
         }
     }
-    run_plain(c, u, t, rows, s1, s2)
+    run_plain(c, u, t, s1, s2)
 }
 
 #[cfg(test)]
@@ -776,8 +790,7 @@ mod tests {
     use super::*;
     use crate::mie::{Mie, max_terms};
 
-    type Build =
-        fn(Sources<'_>, &[usize], &BatchTable, &mut Vec<Row>, &mut [Complex64], &mut [Complex64]);
+    type Build = fn(Sources<'_>, &[usize], &BatchTable, &mut [Complex64], &mut [Complex64]);
 
     /// Every build this machine runs, by name: the baseline always, AVX2 and AVX-512 where detected.
     fn builds() -> Vec<(&'static str, Build)> {
@@ -788,14 +801,14 @@ mod tests {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") && has!("fma") {
                 // SAFETY: the features the build is compiled for were detected at run time.
-                b.push(("avx2", |c, u, t, r, s1, s2| unsafe {
-                    run_avx2(c, u, t, r, s1, s2)
+                b.push(("avx2", |c, u, t, s1, s2| unsafe {
+                    run_avx2(c, u, t, s1, s2)
                 }));
             }
             if has!("avx512f") && has!("fma") {
                 // SAFETY: as above.
-                b.push(("avx512", |c, u, t, r, s1, s2| unsafe {
-                    run_avx512(c, u, t, r, s1, s2)
+                b.push(("avx512", |c, u, t, s1, s2| unsafe {
+                    run_avx512(c, u, t, s1, s2)
                 }));
             }
         }
@@ -846,15 +859,26 @@ mod tests {
         bare.resum(&table, &mut g1, &mut g2).unwrap();
         assert_eq!((&g1, &g2), (&f1, &f2));
         let mut results = vec![("evaluate", e1, e2), ("evaluate without vectors", f1, f2)];
+        // Every term, the rows from the coefficient vectors (not the lanes').
+        let stride = count.next_multiple_of(MAX_R).div_ceil(LANES);
+        let top = used.iter().copied().max().unwrap() + 1;
+        let mut rows = vec![[[f64::NAN; 4]; LANES]; (top + 2) * stride];
+        for (i, (c, &u)) in coefficients.iter().zip(&used).enumerate() {
+            write_rows(&mut rows, stride, i, c, u, top);
+        }
+        for s in count..stride * LANES {
+            write_rows(&mut rows, stride, s, &MieCoefficients::default(), 0, top);
+        }
         for (name, build) in builds() {
             // NaN first, so that an angle a build leaves unwritten fails.
             let mut b1 = vec![Complex64::new(f64::NAN, 0.0); count * a];
             let mut b2 = b1.clone();
             let src = Sources {
                 coefficients: &coefficients,
-                lanes: &[],
+                rows: rows.as_flattened(),
+                stride: stride * LANES,
             };
-            build(src, &used, &table, &mut Vec::new(), &mut b1, &mut b2);
+            build(src, &used, &table, &mut b1, &mut b2);
             results.push((name, b1, b2));
         }
         let (mut r1, mut r2) = (vec![Complex64::default(); a], vec![Complex64::default(); a]);

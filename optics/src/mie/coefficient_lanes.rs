@@ -48,18 +48,22 @@ pub struct LaneScratch {
     a_im: Vec<V>,
     b_re: Vec<V>,
     b_im: Vec<V>,
-    /// Per order, each lane's row of the batched angular sums (`mie::batch`): ½cₙ(aₙ + bₙ) re, im,
-    /// ½cₙ(aₙ − bₙ) re, im, with ½cₙ = (2n+1)/(2n(n+1)), so that filling the kernels' rows is a
-    /// copy.
-    rows: Vec<[[f64; 4]; LANES]>,
 }
 
-impl LaneScratch {
-    /// Lane `l`'s row of the batched sums at order n (see the field).
-    #[inline(always)]
-    pub fn row(&self, n: usize, l: usize) -> [f64; 4] {
-        self.rows[n][l]
-    }
+/// One order's row of the batched angular sums (`mie::batch`) for each lane: ½cₙ(aₙ + bₙ) re, im,
+/// ½cₙ(aₙ − bₙ) re, im, with ½cₙ = (2n+1)/(2n(n+1)).
+pub type LaneRow = [[f64; 4]; LANES];
+
+/// Where [`compute_lanes`] writes its group's rows of the batched sums: order n (1-based) at
+/// `rows[(n − 1)·stride + group]`, so that the groups of a batch interleave order by order and a
+/// kernel reads the rows of consecutive spheres from one place (`mie::batch`: no copy between the
+/// lanes and the kernels). A lane's rows past its terms for the sums (`sum_cutoff`), and those of
+/// the lanes past the group's spheres, are zero; orders past the last one the lanes reach (returned
+/// by [`compute_lanes`]) are not written.
+pub struct RowSink<'a> {
+    pub rows: &'a mut [LaneRow],
+    pub stride: usize,
+    pub group: usize,
 }
 
 /// Coefficients of the spheres `xs` (1…[`LANES`] of them) at relative index `m` into `out[..xs.len()]`.
@@ -68,9 +72,10 @@ impl LaneScratch {
 /// how many terms come before the first one past Wiscombe's count whose (2n+1)(|aₙ| + |bₙ|) is below
 /// `sum_cutoff` times the largest so far, and the forward and backward sums over those terms.
 ///
-/// With `vectors` false, aₙ, bₙ stay in `scratch` (the rows of the batched sums: [`LaneScratch::row`]) and
-/// `out`'s `a`, `b` are left empty, except for a lane the scalar code recomputed (its `sums` are
-/// `None`).
+/// With `vectors` false `out`'s `a`, `b` are left empty, except for a lane the scalar code
+/// recomputed (its `sums` are `None`; its rows in `sink` are the lanes' and must be written again).
+/// With a `sink`, the rows of the batched sums go there (see [`RowSink`]). Returns the last order the
+/// lanes reached (every lane's terms end at or before it).
 pub fn compute_lanes(
     xs: &[f64],
     m: Complex64,
@@ -78,7 +83,8 @@ pub fn compute_lanes(
     vectors: bool,
     out: &mut [MieCoefficients],
     scratch: &mut LaneScratch,
-) -> Result<(), OpticsError> {
+    sink: Option<RowSink<'_>>,
+) -> Result<usize, OpticsError> {
     let k = xs.len();
     if k == 0 || k > LANES || out.len() < k {
         return Err(OpticsError::InvalidList {
@@ -91,7 +97,27 @@ pub fn compute_lanes(
     }
     let x: V = std::array::from_fn(|l| xs[l.min(k - 1)]);
     let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
-    let sums = dispatch(&x, m, nmax, sum_cutoff.max(0.0), scratch);
+    if let Some(sink) = &sink
+        && (sink.group >= sink.stride || sink.rows.len() < nmax * sink.stride)
+    {
+        return Err(OpticsError::InvalidList {
+            name: "coefficient lanes",
+            reason: format!(
+                "rows for {nmax} orders at stride {} (group {}); got {}",
+                sink.stride,
+                sink.group,
+                sink.rows.len()
+            ),
+        });
+    }
+    let group = Group {
+        x,
+        real: k,
+        m,
+        nmax,
+        cut: sum_cutoff.max(0.0),
+    };
+    let (sums, reached) = dispatch(&group, scratch, sink);
     // aₙ, bₙ out of the lanes order by order (each order's four vectors read once; a lane-by-lane
     // copy reads them eight times with a 64-byte stride: 6 % slower over the coefficients).
     let terms_of: [usize; LANES] = std::array::from_fn(|l| sums[l].0.0);
@@ -138,7 +164,18 @@ pub fn compute_lanes(
             o.compute(x[l], m)?;
         }
     }
-    Ok(())
+    Ok(reached)
+}
+
+/// One group's spheres (the lanes past `real` repeat the last one) and what is fixed for them.
+struct Group {
+    x: V,
+    real: usize,
+    m: Complex64,
+    /// The top order: the largest `max_order` of the lanes.
+    nmax: usize,
+    /// The sums' cutoff (`sum_cutoff`).
+    cut: f64,
 }
 
 /// ((terms, Σ(2n+1)(|aₙ|²+|bₙ|²), Σ(2n+1)(absorption parts), backward sum, g sum), (trimmed
@@ -214,7 +251,18 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
 }
 
 #[inline(always)]
-fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
+fn lanes_body<M: MulAdd>(
+    group: &Group,
+    s: &mut LaneScratch,
+    mut sink: Option<RowSink<'_>>,
+) -> (Sums, usize) {
+    let Group {
+        ref x,
+        real,
+        m,
+        nmax,
+        cut,
+    } = *group;
     let rows = nmax + 1;
     for v in [
         &mut s.e_mx_re,
@@ -229,9 +277,6 @@ fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut Lan
         if v.len() < rows {
             v.resize(rows, [0.0; LANES]);
         }
-    }
-    if s.rows.len() < rows {
-        s.rows.resize(rows, [[0.0; 4]; LANES]);
     }
     // 1/z and 1/x per lane.
     let mut iz_re = [0.0; LANES];
@@ -301,6 +346,7 @@ fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut Lan
     let (mut f_re, mut f_im, mut t_re, mut t_im) =
         ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     let (imr, imi, mr, mi) = (inv_m.re, inv_m.im, m.re, m.im);
+    let mut reached = 0;
     for n in 1..=nmax {
         let nf = n as f64;
         let np1 = nf + 1.0;
@@ -385,7 +431,6 @@ fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut Lan
             abs[l] += if on { add_abs } else { 0.0 };
             let (d_r, d_i) = (a_r - b_r, a_i - b_i);
             let (s_r, s_i) = (a_r + b_r, a_i + b_i);
-            row[l] = [half_c * s_r, half_c * s_i, half_c * d_r, half_c * d_i];
             let own = own_w * M::ma(a_r, b_r, a_i * b_i);
             let cross = cross_w
                 * M::ma(
@@ -408,17 +453,28 @@ fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut Lan
             f_im[l] += if keep { w2 * s_i } else { 0.0 };
             t_re[l] += if keep { sign * d_r } else { 0.0 };
             t_im[l] += if keep { sign * d_i } else { 0.0 };
+            // Zero past the sums' terms and in the lanes past the group's spheres, so that a kernel
+            // may run a sphere to its group's longest.
+            let row_on = keep && l < real;
+            row[l] = if row_on {
+                [half_c * s_r, half_c * s_i, half_c * d_r, half_c * d_i]
+            } else {
+                [0.0; 4]
+            };
         }
         s.a_re[n] = ar;
         s.a_im[n] = ai;
         s.b_re[n] = br;
         s.b_im[n] = bi;
-        s.rows[n] = row;
+        if let Some(sink) = sink.as_mut() {
+            sink.rows[(n - 1) * sink.stride + sink.group] = row;
+        }
+        reached = n;
         if live.iter().all(|&v| v == 0.0) {
             break;
         }
     }
-    std::array::from_fn(|l| {
+    let sums = std::array::from_fn(|l| {
         (
             (
                 terms[l] as usize,
@@ -433,7 +489,8 @@ fn lanes_body<M: MulAdd>(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut Lan
                 Complex64::new(t_re[l], t_im[l]),
             ),
         )
-    })
+    });
+    (sums, reached)
 }
 
 /// One coefficient from its numerator N and the χ-part C of its denominator D = N − iC (BH 4.88
@@ -453,32 +510,32 @@ fn coefficient<M: MulAdd>(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64)
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn lanes_avx512(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
-    lanes_body::<Fused>(x, m, nmax, cut, s)
+fn lanes_avx512(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
+    lanes_body::<Fused>(g, s, sink)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn lanes_avx2(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
-    lanes_body::<Fused>(x, m, nmax, cut, s)
+fn lanes_avx2(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
+    lanes_body::<Fused>(g, s, sink)
 }
 
-fn dispatch(x: &V, m: Complex64, nmax: usize, cut: f64, s: &mut LaneScratch) -> Sums {
+fn dispatch(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { lanes_avx512(x, m, nmax, cut, s) };
+            return unsafe { lanes_avx512(g, s, sink) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { lanes_avx2(x, m, nmax, cut, s) };
+            return unsafe { lanes_avx2(g, s, sink) };
         }
     }
-    lanes_body::<Plain>(x, m, nmax, cut, s)
+    lanes_body::<Plain>(g, s, sink)
 }
 
 #[cfg(test)]
@@ -511,7 +568,7 @@ mod tests {
         let mut out = vec![MieCoefficients::default(); LANES];
         for m in ms {
             for xs in &groups {
-                compute_lanes(xs, m, 0.0, true, &mut out, &mut scratch).unwrap();
+                compute_lanes(xs, m, 0.0, true, &mut out, &mut scratch, None).unwrap();
                 for (l, &x) in xs.iter().enumerate() {
                     let one = MieCoefficients::new(x, m).unwrap();
                     let got = &out[l];
@@ -565,7 +622,7 @@ mod tests {
         let mut out = vec![MieCoefficients::default(); LANES];
         let mut scratch = LaneScratch::default();
         for cut in [1e-12, 1e-6] {
-            compute_lanes(&xs, m, cut, true, &mut out, &mut scratch).unwrap();
+            compute_lanes(&xs, m, cut, true, &mut out, &mut scratch, None).unwrap();
             for (c, &x) in out.iter().zip(&xs) {
                 let size =
                     |i: usize| (2 * i + 3) as f64 * (c.a()[i].l1_norm() + c.b()[i].l1_norm());
@@ -595,9 +652,9 @@ mod tests {
         let mut s = LaneScratch::default();
         let mut out = vec![MieCoefficients::default(); LANES + 1];
         let m = Complex64::new(1.33, 0.0);
-        assert!(compute_lanes(&[], m, 0.0, true, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, true, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0, -1.0], m, 0.0, true, &mut out, &mut s).is_err());
-        assert!(compute_lanes(&[1.0], m, 0.0, true, &mut [], &mut s).is_err());
+        assert!(compute_lanes(&[], m, 0.0, true, &mut out, &mut s, None).is_err());
+        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, true, &mut out, &mut s, None).is_err());
+        assert!(compute_lanes(&[1.0, -1.0], m, 0.0, true, &mut out, &mut s, None).is_err());
+        assert!(compute_lanes(&[1.0], m, 0.0, true, &mut [], &mut s, None).is_err());
     }
 }
