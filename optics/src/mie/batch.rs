@@ -19,8 +19,7 @@
 //! while every group of R spheres of the batch runs over it, their partial sums waiting in memory);
 //! the coefficient rows of the whole batch, order-major with the spheres side by side, are written
 //! by the coefficient lanes straight into that layout (no copy between the two). With 4 FMAs per
-//! sphere, order and
-//! register the kernel is bound by loads unless a table register serves several spheres and a
+//! sphere, order and register the kernel is bound by loads unless a table register serves several spheres and a
 //! broadcast coefficient several registers: the AVX-512 build takes 16 angles (two registers) × 3
 //! spheres, the AVX2 build 8 angles (two registers) × 1 sphere (`run_avx512`, `run_avx2`).
 //! BENCHMARKS.md §2 measures this against the recurrence and against faer's matrix multiply.
