@@ -17,3 +17,25 @@ pub fn thread_cpu_seconds() -> f64 {
     };
     (ticks(11) + ticks(12)) / 100.0
 }
+
+/// CPU seconds of every thread of this process, to the nanosecond: the sum over
+/// /proc/self/task/*/schedstat of the time on a CPU (Linux; NaN elsewhere). For work that runs in a
+/// thread pool, where the calling thread's own time says nothing.
+#[allow(dead_code)]
+pub fn process_cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    let mut ns = 0u64;
+    for t in tasks.flatten() {
+        let Ok(s) = std::fs::read_to_string(t.path().join("schedstat")) else {
+            continue;
+        };
+        ns += s
+            .split_whitespace()
+            .next()
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+    }
+    ns as f64 * 1e-9
+}

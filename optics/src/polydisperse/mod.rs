@@ -329,6 +329,22 @@ struct Scratch {
     b2: Vec<Complex64>,
 }
 
+impl Scratch {
+    /// The batch evaluator, and `b1`, `b2` as `len` amplitudes each. They only grow: the stages alternate between the proxy's
+    /// few angles and the full stage's many on the same scratch, and shrinking would make every
+    /// growth zero the buffers again.
+    fn amplitudes(
+        &mut self,
+        len: usize,
+    ) -> (&mut BatchEvaluator, &mut [Complex64], &mut [Complex64]) {
+        if self.b1.len() < len {
+            self.b1.resize(len, Complex64::default());
+            self.b2.resize(len, Complex64::default());
+        }
+        (&mut self.batch, &mut self.b1[..len], &mut self.b2[..len])
+    }
+}
+
 /// Scratches kept for the whole build and lent to each parallel job. rayon's `map_init` makes a new
 /// value for every job it splits a round of panels into, and a scratch holds about 1 MB of buffers
 /// (the lanes', the rows', the amplitudes'), so making them afresh cost a build its allocation, the
@@ -457,11 +473,8 @@ impl Wavelength<'_> {
         if let Some(table) = self.table {
             // All 15 radii at once against the shared table (`mie::batch`).
             let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
-            scratch.b1.resize(15 * j, Complex64::default());
-            scratch.b2.resize(15 * j, Complex64::default());
-            scratch
-                .batch
-                .evaluate(&xs, self.m, table, &mut scratch.b1, &mut scratch.b2)?;
+            let (batch, b1, b2) = scratch.amplitudes(15 * j);
+            batch.evaluate(&xs, self.m, table, b1, b2)?;
             return self.batched_panel(a, b, scratch);
         }
         let q = 2 * j + N_CROSS;
@@ -491,11 +504,8 @@ impl Wavelength<'_> {
             return Ok(None);
         };
         let j = self.angles.len();
-        scratch.b1.resize(15 * j, Complex64::default());
-        scratch.b2.resize(15 * j, Complex64::default());
-        scratch
-            .batch
-            .resum(table, &mut scratch.b1, &mut scratch.b2)?;
+        let (batch, b1, b2) = scratch.amplitudes(15 * j);
+        batch.resum(table, b1, b2)?;
         self.batched_panel(a, b, scratch).map(Some)
     }
 
@@ -537,7 +547,8 @@ impl Wavelength<'_> {
             Some(i) => i.apply_local(&diff),
             None => diff,
         };
-        let mut err: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
+        let mut err = Vec::with_capacity(diff.len() + 2);
+        err.extend(diff.iter().map(|d| d.abs()));
         err.push((kron[2 * j] - gauss[2 * j]).abs());
         err.push((kron[2 * j + 1] - gauss[2 * j + 1]).abs());
         Panel {
