@@ -48,6 +48,8 @@ pub struct LaneScratch {
     a_im: Vec<V>,
     b_re: Vec<V>,
     b_im: Vec<V>,
+    /// The absorption parts of aₙ and bₙ (see [`coefficient`]), summed, per order.
+    ab: Vec<V>,
 }
 
 /// One order's row of the batched angular sums (`mie::batch`) for each lane: ½cₙ(aₙ + bₙ) re, im,
@@ -272,6 +274,7 @@ fn lanes_body<M: MulAdd>(
         &mut s.a_im,
         &mut s.b_re,
         &mut s.b_im,
+        &mut s.ab,
     ] {
         // Every row a lane reads is written below first: grow, never clear.
         if v.len() < rows {
@@ -330,21 +333,14 @@ fn lanes_body<M: MulAdd>(
         chi[l] = cs;
         nw[l] = wiscombe_terms(x[l]) as f64;
     }
+    // Two passes over the orders: the coefficients and the tail test first, then the sums and the
+    // rows from the stored coefficients. Each loop's orders then depend on each other only through
+    // short chains (ψ, χ and the running maximum; the sums' additions), where one loop holding both
+    // made every order wait on its two divisions before the next could start (measured: the lanes'
+    // orders took 30 % longer so).
     let mut biggest: V = [0.0; LANES];
-    let mut sca = [0.0; LANES];
-    let mut abs = [0.0; LANES];
     let mut terms = [0.0; LANES];
     let mut live = [1.0; LANES];
-    // Σ(2n+1)(−1)ⁿ(aₙ − bₙ) (re, im) and the g sum (BH 4.62 as `coefficients::efficiencies`), with
-    // the previous order's coefficients for its cross terms.
-    let (mut back_re, mut back_im, mut gsum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    let (mut pa_re, mut pa_im, mut pb_re, mut pb_im) =
-        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    // The same test at the angular sums' cutoff, and the poles' sums over the terms it keeps.
-    let mut trim = [0.0; LANES];
-    let mut trim_live = [1.0; LANES];
-    let (mut f_re, mut f_im, mut t_re, mut t_im) =
-        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     let (imr, imi, mr, mi) = (inv_m.re, inv_m.im, m.re, m.im);
     let mut reached = 0;
     for n in 1..=nmax {
@@ -352,17 +348,15 @@ fn lanes_body<M: MulAdd>(
         let np1 = nf + 1.0;
         let w2 = 2.0 * nf + 1.0;
         let c1 = 2.0 * nf - 1.0;
-        // The g sum's weights (BH 4.62), the same for every lane.
-        let own_w = w2 / (nf * np1);
-        let cross_w = (nf - 1.0) * np1 / nf;
-        let sign = if n % 2 == 0 { w2 } else { -w2 };
-        // As `mie::batch`'s table computes it.
-        let half_c = (2.0 * nf + 1.0) / (2.0 * nf * (nf + 1.0));
-        let mut row = [[0.0; 4]; LANES];
         let (emr, emi, ex) = (s.e_mx_re[n], s.e_mx_im[n], s.e_x[n]);
         let ex_prev = s.e_x[n - 1];
-        let (mut ar, mut ai, mut br, mut bi) =
-            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        let (mut ar, mut ai, mut br, mut bi, mut ab) = (
+            [0.0; LANES],
+            [0.0; LANES],
+            [0.0; LANES],
+            [0.0; LANES],
+            [0.0; LANES],
+        );
         for l in 0..LANES {
             let below = nf < x[l];
             // ψ, χ from order n−1 to n.
@@ -414,19 +408,62 @@ fn lanes_body<M: MulAdd>(
             ai[l] = a_i;
             br[l] = b_r;
             bi[l] = b_i;
+            ab[l] = a_abs + b_abs;
             // The tail test of the scalar code, per lane: stop past Wiscombe's count at the first
             // term below TERM_CUTOFF of the largest.
-            let size = w2 * ((a_r.abs() + a_i.abs()) + (b_r.abs() + b_i.abs()));
+            let size = term_size(w2, a_r, a_i, b_r, b_i);
             // (A plain comparison, not f64::max: a NaN size leaves `biggest` as it was, and the
             // lane's sums, not finite, send it to the scalar code anyway.)
             biggest[l] = if size > biggest[l] { size } else { biggest[l] };
             // Selects, not multiplications by 0/1: a finished lane's later orders may overflow.
             let stop = nf > nw[l] && size < TERM_CUTOFF * biggest[l];
             live[l] = if stop { 0.0 } else { live[l] };
-            let on = live[l] != 0.0;
-            let add_sca = w2 * M::ma(a_r, a_r, M::ma(a_i, a_i, M::ma(b_r, b_r, b_i * b_i)));
-            let add_abs = w2 * (a_abs + b_abs);
             terms[l] += live[l];
+        }
+        s.a_re[n] = ar;
+        s.a_im[n] = ai;
+        s.b_re[n] = br;
+        s.b_im[n] = bi;
+        s.ab[n] = ab;
+        reached = n;
+        if live.iter().all(|&v| v == 0.0) {
+            break;
+        }
+    }
+
+    // Σ(2n+1)(|aₙ|² + |bₙ|²), Σ(2n+1)(absorption parts), Σ(2n+1)(−1)ⁿ(aₙ − bₙ) (re, im) and the g
+    // sum (BH 4.62 as `coefficients::efficiencies`), over each lane's terms; the same tail test at
+    // the angular sums' cutoff, the poles' sums over the terms it keeps, and the rows.
+    let mut biggest: V = [0.0; LANES];
+    let mut sca = [0.0; LANES];
+    let mut abs = [0.0; LANES];
+    let (mut back_re, mut back_im, mut gsum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut pa_re, mut pa_im, mut pb_re, mut pb_im) =
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let mut trim = [0.0; LANES];
+    let mut trim_live = [1.0; LANES];
+    let (mut f_re, mut f_im, mut t_re, mut t_im) =
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for n in 1..=reached {
+        let nf = n as f64;
+        let np1 = nf + 1.0;
+        let w2 = 2.0 * nf + 1.0;
+        // The g sum's weights (BH 4.62), the same for every lane.
+        let own_w = w2 / (nf * np1);
+        let cross_w = (nf - 1.0) * np1 / nf;
+        let sign = if n % 2 == 0 { w2 } else { -w2 };
+        // As `mie::batch`'s table computes it.
+        let half_c = (2.0 * nf + 1.0) / (2.0 * nf * (nf + 1.0));
+        let mut row = [[0.0; 4]; LANES];
+        let (ar, ai, br, bi, ab) = (s.a_re[n], s.a_im[n], s.b_re[n], s.b_im[n], s.ab[n]);
+        for l in 0..LANES {
+            let (a_r, a_i, b_r, b_i) = (ar[l], ai[l], br[l], bi[l]);
+            // Order n is one of the lane's terms (the first pass's count is a prefix).
+            let on = nf <= terms[l];
+            let size = term_size(w2, a_r, a_i, b_r, b_i);
+            biggest[l] = if size > biggest[l] { size } else { biggest[l] };
+            let add_sca = w2 * M::ma(a_r, a_r, M::ma(a_i, a_i, M::ma(b_r, b_r, b_i * b_i)));
+            let add_abs = w2 * ab[l];
             sca[l] += if on { add_sca } else { 0.0 };
             abs[l] += if on { add_abs } else { 0.0 };
             let (d_r, d_i) = (a_r - b_r, a_i - b_i);
@@ -462,16 +499,8 @@ fn lanes_body<M: MulAdd>(
                 [0.0; 4]
             };
         }
-        s.a_re[n] = ar;
-        s.a_im[n] = ai;
-        s.b_re[n] = br;
-        s.b_im[n] = bi;
         if let Some(sink) = sink.as_mut() {
             sink.rows[(n - 1) * sink.stride + sink.group] = row;
-        }
-        reached = n;
-        if live.iter().all(|&v| v == 0.0) {
-            break;
         }
     }
     let sums = std::array::from_fn(|l| {
@@ -491,6 +520,12 @@ fn lanes_body<M: MulAdd>(
         )
     });
     (sums, reached)
+}
+
+/// (2n+1)(|aₙ| + |bₙ|) with |·| the L1 norm, the size both tail tests compare (`w2` = 2n+1).
+#[inline(always)]
+fn term_size(w2: f64, a_r: f64, a_i: f64, b_r: f64, b_i: f64) -> f64 {
+    w2 * ((a_r.abs() + a_i.abs()) + (b_r.abs() + b_i.abs()))
 }
 
 /// One coefficient from its numerator N and the χ-part C of its denominator D = N − iC (BH 4.88
