@@ -271,3 +271,43 @@ fn dense_angle_grids_are_interpolated_exactly() {
             .is_none()
     );
 }
+
+/// The cost estimate's counted parts follow what the build counts: its radii and its (term × angle ×
+/// radius) units within a factor of 2 of the build's own, for a slice with a proxy stage and
+/// Chebyshev nodes (the service refuses and the CLI shows progress by this estimate, so a model
+/// 10× off, as the one for the pre-batch builder had become, refuses tables it could build), and
+/// for a few angles without either. (Its seconds are those counts at rates measured on this machine:
+/// 1.02 core-s estimated for the glory slice, which builds in 0.9–1.2; 44 for the 41-wavelength one,
+/// which takes about 46; BENCHMARKS.md §2.1. Timings are not asserted here.)
+#[test]
+fn estimate_follows_the_build() {
+    let dist = Distribution::gamma_eff(4.0, 0.1)
+        .unwrap()
+        .truncate_default(1e-5)
+        .unwrap();
+    let dense: Vec<f64> = (0..301).map(|i| 150.0 + 0.1 * i as f64).collect();
+    for (angles, tol) in [
+        (dense, 1e-3),
+        (vec![175.0, 178.0, 180.0], 1e-3),
+        (vec![150.0, 165.0, 180.0], 1e-2),
+    ] {
+        let req = request(dist.clone(), vec![450.0, 650.0], angles.clone(), tol);
+        let est = req.estimate().unwrap();
+        let t = build(&req, &|_| {}).unwrap();
+        let radii: f64 = t.wavelengths.iter().map(|w| w.radii as f64).sum();
+        let work: f64 = t.wavelengths.iter().map(|w| w.work).sum();
+        for (what, e, got) in [
+            ("radii", est.radii, radii),
+            ("units", est.term_angle_products, work),
+        ] {
+            assert!(
+                (0.5..=2.0).contains(&(e / got)),
+                "{} angles at {tol}: {what} estimated {e:.3e}, counted {got:.3e}",
+                angles.len()
+            );
+        }
+        // Seconds: the counted parts at the measured rates (well under the 55 ns per term and radius
+        // of the scalar coefficients alone).
+        assert!(est.core_seconds > 0.0 && est.core_seconds < 55e-9 * est.radii * 1e3);
+    }
+}

@@ -194,10 +194,18 @@ pub struct CostEstimate {
     pub core_seconds: f64,
 }
 
-/// Nanoseconds per (term × angle) of the amplitude kernel, and per term of the coefficients, on the
-/// reference machine (from `cargo bench -p glory-optics --bench mie`); used only for estimates.
-const NS_PER_TERM_ANGLE: f64 = 0.5;
-const NS_PER_TERM: f64 = 55.0;
+/// Seconds per unit of the estimate's cost model, measured on this machine (BENCHMARKS.md §2.1, one
+/// thread, the glory slice at tolerance 1e-3): per (term × angle × radius) of the batched sums, with
+/// their rows, stores and the |S|² accumulation (≈ 0.13 ns for the kernel alone); and per term and
+/// radius of the coefficient lanes (≈ 10 ns per lane and order, over the lanes' top order, which
+/// runs past the terms). Used only for estimates; the test `estimate_follows_the_build` holds the
+/// counted parts to the build's own counts.
+const NS_PER_TERM_ANGLE: f64 = 0.18;
+const NS_PER_TERM: f64 = 12.0;
+/// Of the radii a wavelength evaluates, the share in the final panels, which the full stage sums at
+/// every node (measured on the glory slice: 60 180 of 120 375 at 1e-3, 0.47–0.52 at 1e-2…1e-4); the
+/// proxy stage sums all of them at its few angles.
+const FINAL_SHARE: f64 = 0.5;
 /// Radii per wavelength that refinement typically needs, as a multiple of the initial panels' nodes:
 /// `0.75 · tolerance^−0.4 · δx₀/0.5`, fitted on the glory slice of BENCHMARKS.md (4.8× at 1e-2, 12× at
 /// 1e-3 with δx₀ = 0.5; the final radii hardly depend on δx₀, so the multiple scales with it).
@@ -240,11 +248,22 @@ impl TableRequest {
         Ok(())
     }
 
-    /// The cost, estimated from the grid sizes and the size-parameter range alone.
+    /// The cost, estimated from the grid sizes and the size-parameter range alone, for the builder
+    /// as it runs by default: every radius summed at the proxy stage's angles (when there is one),
+    /// the final panels' radii at the Chebyshev nodes standing for the requested angles (or at the
+    /// requested angles, where nodes would not be fewer), every radius's coefficients once.
     pub fn estimate(&self) -> Result<CostEstimate, OpticsError> {
         self.validate()?;
         let angles = AngleSet::from_degrees(&self.angles_deg)?;
         let evals = angles.evaluations().max(1) as f64;
+        let proxy = if self.distribution.has_continuous()
+            && proxy_degrees(&self.angles_deg, PROXY_ANGLES).is_some()
+        {
+            PROXY_ANGLES as f64
+        } else {
+            0.0
+        };
+        let sorted = sorted_distinct(&self.angles_deg);
         let (r_min, r_max) = self.distribution.range();
         let (mut radii, mut work, mut secs) = (0.0, 0.0, 0.0);
         for &l in &self.wavelengths_nm {
@@ -256,12 +275,21 @@ impl TableRequest {
             } else {
                 self.distribution.atoms().len() as f64
             };
-            // Terms grow like x: the mean over a uniform spread in x.
-            let x_mean = 0.5 * (x0 + x1);
-            let terms = x_mean + 4.05 * x_mean.cbrt() + 2.0;
+            // Terms grow like x: the mean over a uniform spread in x; the nodes follow the largest
+            // order the sums use (`largest_summed_order`), about that count at x1.
+            let terms_at = |x: f64| x + 4.05 * x.cbrt() + 2.0;
+            let terms = terms_at(0.5 * (x0 + x1));
+            let top = terms_at(x1).ceil() as usize;
+            let full = interpolation_nodes(&sorted, self.angles_deg.len(), top)
+                .map_or(evals, |c| c as f64);
+            let units = if proxy > 0.0 {
+                n * terms * (proxy + FINAL_SHARE * full)
+            } else {
+                n * terms * full
+            };
             radii += n;
-            work += n * terms * evals;
-            secs += n * terms * (evals * NS_PER_TERM_ANGLE + NS_PER_TERM) * 1e-9;
+            work += units;
+            secs += (units * NS_PER_TERM_ANGLE + n * terms * NS_PER_TERM) * 1e-9;
         }
         Ok(CostEstimate {
             radii,
@@ -774,6 +802,24 @@ pub struct AngleInterpolation {
 /// angle: 1.5 MB for 601 angles); beyond it the angles are evaluated directly.
 pub const INTERPOLATION_MAX_BYTES: usize = 64 << 20;
 
+/// How many Chebyshev nodes [`AngleInterpolation::new`] takes for the distinct sorted angles
+/// `sorted` (of `requested` angles in all) up to order `n_max`: about 2·n_max·(half the span in
+/// radians) + 12·(that)^⅓ + 10; `None` where that would not be fewer than 0.8 of the angles, for
+/// fewer than 3 angles, or past [`INTERPOLATION_MAX_BYTES`].
+fn interpolation_nodes(sorted: &[f64], requested: usize, n_max: usize) -> Option<usize> {
+    let (&lo, &hi) = (sorted.first()?, sorted.last()?);
+    let half = 0.5 * (hi - lo).to_radians();
+    let kl = 2.0 * n_max as f64 * half;
+    let count = (kl + 12.0 * kl.cbrt() + 10.0).ceil() as usize;
+    if sorted.len() < 3
+        || count as f64 >= 0.8 * sorted.len() as f64
+        || (count * requested).saturating_mul(8) > INTERPOLATION_MAX_BYTES
+    {
+        return None;
+    }
+    Some(count)
+}
+
 /// Nodes of the local interpolation that carries each panel's error estimate to the requested
 /// angles: accurate to about 1e-4 of the estimate at the densest grids (the estimate needs no more),
 /// and 60× cheaper than the exact map.
@@ -785,15 +831,9 @@ impl AngleInterpolation {
     pub fn new(degrees: &[f64], n_max: usize) -> Result<Option<Self>, OpticsError> {
         let sorted = sorted_distinct(degrees);
         let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
-        let half = 0.5 * (hi - lo).to_radians();
-        let kl = 2.0 * n_max as f64 * half;
-        let count = (kl + 12.0 * kl.cbrt() + 10.0).ceil() as usize;
-        if sorted.len() < 3
-            || count as f64 >= 0.8 * sorted.len() as f64
-            || (count * degrees.len()).saturating_mul(8) > INTERPOLATION_MAX_BYTES
-        {
+        let Some(count) = interpolation_nodes(&sorted, degrees.len(), n_max) else {
             return Ok(None);
-        }
+        };
         let mid = 0.5 * (lo + hi);
         let last = count - 1;
         let nodes_deg: Vec<f64> = (0..count)
