@@ -158,6 +158,37 @@ impl BatchTable {
 /// angle's σₙ the pairs kernel applies as a sign).
 type Row = [f64; 4];
 
+/// Where a batch's sums go (sphere-major: sphere i's angles at `i·A..(i+1)·A`, A = the table's
+/// angles, in the angle set's order): S1 and S2, or only |S1|² and |S2|², which is all a table of
+/// intensities needs (half the stores, and no second pass over the amplitudes to square them).
+enum Output<'a> {
+    Amplitudes(&'a mut [Complex64], &'a mut [Complex64]),
+    Intensities(&'a mut [f64], &'a mut [f64]),
+}
+
+impl Output<'_> {
+    #[inline(always)]
+    fn put(&mut self, at: usize, s1: Complex64, s2: Complex64) {
+        match self {
+            Output::Amplitudes(a1, a2) => {
+                a1[at] = s1;
+                a2[at] = s2;
+            }
+            Output::Intensities(i1, i2) => {
+                i1[at] = s1.norm_sqr();
+                i2[at] = s2.norm_sqr();
+            }
+        }
+    }
+
+    fn lens(&self) -> (usize, usize) {
+        match self {
+            Output::Amplitudes(a1, a2) => (a1.len(), a2.len()),
+            Output::Intensities(i1, i2) => (i1.len(), i2.len()),
+        }
+    }
+}
+
 /// Evaluates batches of spheres against a [`BatchTable`]; keeps its buffers between batches. One per
 /// thread.
 #[derive(Default)]
@@ -223,7 +254,29 @@ impl BatchEvaluator {
         s1: &mut [Complex64],
         s2: &mut [Complex64],
     ) -> Result<&[MieCoefficients], OpticsError> {
-        check_outputs(xs.len(), table, s1, s2)?;
+        self.evaluate_into(xs, m, table, Output::Amplitudes(s1, s2))
+    }
+
+    /// As [`Self::evaluate`], with |S1|², |S2|² into `i1`, `i2` instead of the amplitudes.
+    pub fn evaluate_intensities(
+        &mut self,
+        xs: &[f64],
+        m: Complex64,
+        table: &BatchTable,
+        i1: &mut [f64],
+        i2: &mut [f64],
+    ) -> Result<&[MieCoefficients], OpticsError> {
+        self.evaluate_into(xs, m, table, Output::Intensities(i1, i2))
+    }
+
+    fn evaluate_into(
+        &mut self,
+        xs: &[f64],
+        m: Complex64,
+        table: &BatchTable,
+        out: Output<'_>,
+    ) -> Result<&[MieCoefficients], OpticsError> {
+        check_outputs(xs.len(), table, &out)?;
         if self.coefficients.len() < xs.len() {
             self.coefficients
                 .resize_with(xs.len(), MieCoefficients::default);
@@ -294,7 +347,7 @@ impl BatchEvaluator {
                 write_rows(&mut self.rows, stride, i, c, u, top);
             }
         }
-        self.resum(table, s1, s2)?;
+        self.resum_into(table, out)?;
         Ok(&self.coefficients[..xs.len()])
     }
 
@@ -307,8 +360,22 @@ impl BatchEvaluator {
         s1: &mut [Complex64],
         s2: &mut [Complex64],
     ) -> Result<(), OpticsError> {
+        self.resum_into(table, Output::Amplitudes(s1, s2))
+    }
+
+    /// As [`Self::resum`], with |S1|², |S2|² into `i1`, `i2` instead of the amplitudes.
+    pub fn resum_intensities(
+        &mut self,
+        table: &BatchTable,
+        i1: &mut [f64],
+        i2: &mut [f64],
+    ) -> Result<(), OpticsError> {
+        self.resum_into(table, Output::Intensities(i1, i2))
+    }
+
+    fn resum_into(&mut self, table: &BatchTable, mut out: Output<'_>) -> Result<(), OpticsError> {
         let count = self.used.len();
-        check_outputs(count, table, s1, s2)?;
+        check_outputs(count, table, &out)?;
         let coefficients = &self.coefficients[..count];
         if let Some(c) = coefficients.iter().find(|c| c.terms() > table.n_max) {
             return Err(OpticsError::InvalidList {
@@ -326,20 +393,16 @@ impl BatchEvaluator {
             rows: self.rows.as_flattened(),
             stride: self.stride * LANES,
         };
-        dispatch(sources, &self.used, table, s1, s2);
+        dispatch(sources, &self.used, table, &mut out);
         Ok(())
     }
 }
 
-/// Refuses `s1`, `s2` that do not hold the angles of `table` for `count` spheres.
-fn check_outputs(
-    count: usize,
-    table: &BatchTable,
-    s1: &[Complex64],
-    s2: &[Complex64],
-) -> Result<(), OpticsError> {
+/// Refuses outputs that do not hold the angles of `table` for `count` spheres.
+fn check_outputs(count: usize, table: &BatchTable, out: &Output<'_>) -> Result<(), OpticsError> {
     let a = table.angles;
-    if s1.len() != count * a || s2.len() != count * a {
+    let (n1, n2) = out.lens();
+    if n1 != count * a || n2 != count * a {
         return Err(OpticsError::InvalidList {
             name: "s1/s2",
             reason: format!("output slices must have {} elements", count * a),
@@ -425,7 +488,7 @@ fn columns<const W: usize, const WT: usize>(count: usize) -> impl Iterator<Item 
 
 /// Orders per pass of the kernels over a block: a pass's table (ORDER_CHUNK × 256 bytes) stays in
 /// L1 while every group of spheres of the batch runs over it, the groups' partial sums waiting in
-/// `acc`. (On the angular_sums panel 32, 64, 128 and no chunking were within the noise of each other;
+/// memory. (On the angular_sums panel 32, 64, 128 and no chunking were within the noise of each other;
 /// what counted was the blocks-outermost order: 1.3× over groups outermost, whose table, 2.6 MB
 /// for 600 angles, streamed from L3 for every group.)
 const ORDER_CHUNK: usize = 64;
@@ -443,8 +506,7 @@ trait Kind<M: MulAdd, const W: usize, const R: usize> {
         g: usize,
         at: usize,
         table: &BatchTable,
-        s1: &mut [Complex64],
-        s2: &mut [Complex64],
+        out: &mut Output<'_>,
     );
 }
 
@@ -497,15 +559,15 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
         g: usize,
         at: usize,
         table: &BatchTable,
-        s1: &mut [Complex64],
-        s2: &mut [Complex64],
+        out: &mut Output<'_>,
     ) {
         let a = table.angles;
         for (r, sr) in s.iter().enumerate().take(len) {
             let base = (g * R + r) * a;
             for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
-                s1[base + i] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-                s2[base + i] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+                let s1 = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+                let s2 = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+                out.put(base + i, s1, s2);
             }
         }
     }
@@ -571,17 +633,18 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
         g: usize,
         at: usize,
         table: &BatchTable,
-        s1: &mut [Complex64],
-        s2: &mut [Complex64],
+        out: &mut Output<'_>,
     ) {
         let a = table.angles;
         for (r, sr) in s.iter().enumerate().take(len) {
             let base = (g * R + r) * a;
             for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
-                s1[base + lo] = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-                s2[base + lo] = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
-                s1[base + hi] = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
-                s2[base + hi] = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
+                let s1 = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
+                let s2 = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+                out.put(base + lo, s1, s2);
+                let s1 = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
+                let s2 = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
+                out.put(base + hi, s1, s2);
             }
         }
     }
@@ -598,12 +661,21 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
     col: usize,
     at: usize,
     table: &BatchTable,
-    acc: &mut Vec<K::Acc>,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
+    out: &mut Output<'_>,
 ) {
-    acc.clear();
-    acc.resize(used.len().div_ceil(R), K::ZERO);
+    // The groups' partial sums: on the stack for a builder's panel (15 spheres: 5 groups of 3), so
+    // that a column run allocates nothing (a vector for each cost the builder 2 % in the allocator
+    // and first-touch page faults).
+    const STACK_GROUPS: usize = 5;
+    let groups_n = used.len().div_ceil(R);
+    let mut on_stack = [K::ZERO; STACK_GROUPS];
+    let mut on_heap = Vec::new();
+    let acc: &mut [K::Acc] = if groups_n <= STACK_GROUPS {
+        &mut on_stack[..groups_n]
+    } else {
+        on_heap.resize(groups_n, K::ZERO);
+        &mut on_heap
+    };
     let top = used.iter().copied().max().unwrap_or(0);
     let stride = src.stride;
     for k0 in (0..top).step_by(ORDER_CHUNK) {
@@ -616,7 +688,7 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
         }
     }
     for ((g, len, _), a) in groups::<R>(used).zip(acc.iter()) {
-        K::store(a, len, g, at, table, s1, s2);
+        K::store(a, len, g, at, table, out);
     }
 }
 
@@ -632,8 +704,7 @@ fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     used: &[usize],
     table: &BatchTable,
     (first, blocks, count): (usize, usize, usize),
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
+    out: &mut Output<'_>,
 ) where
     K: Kind<M, W, R> + Kind<M, WT, R>,
 {
@@ -641,15 +712,14 @@ fn run_kind<M: MulAdd, K, const W: usize, const WT: usize, const R: usize>(
     if blocks == 0 {
         return;
     }
-    let (mut acc, mut acc_tail) = (Vec::new(), Vec::new());
     for b in 0..blocks {
         let block = table.block(first + b);
         for (col, tail) in columns::<W, WT>((count - b * PAD).min(PAD)) {
             let at = b * PAD + col;
             if tail {
-                column_run::<M, K, WT, R>(src, used, block, col, at, table, &mut acc_tail, s1, s2);
+                column_run::<M, K, WT, R>(src, used, block, col, at, table, out);
             } else {
-                column_run::<M, K, W, R>(src, used, block, col, at, table, &mut acc, s1, s2);
+                column_run::<M, K, W, R>(src, used, block, col, at, table, out);
             }
         }
     }
@@ -660,8 +730,7 @@ fn poles(
     coefficients: &[MieCoefficients],
     used: &[usize],
     table: &BatchTable,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
+    out: &mut Output<'_>,
 ) {
     if table.forward.is_empty() && table.backward.is_empty() {
         return;
@@ -674,12 +743,10 @@ fn poles(
             None => pole_sums(&c.a()[..u], &c.b()[..u]),
         };
         for &i in &table.forward {
-            s1[k * a + i] = fwd;
-            s2[k * a + i] = fwd;
+            out.put(k * a + i, fwd, fwd);
         }
         for &i in &table.backward {
-            s1[k * a + i] = back;
-            s2[k * a + i] = -back;
+            out.put(k * a + i, back, -back);
         }
     }
 }
@@ -710,14 +777,13 @@ macro_rules! build {
             src: Sources<'_>,
             u: &[usize],
             t: &BatchTable,
-            s1: &mut [Complex64],
-            s2: &mut [Complex64],
+            out: &mut Output<'_>,
         ) {
             let singles = (t.pair_blocks, t.single_blocks, t.singles.len());
-            run_kind::<$m, Singles, $ws, $wst, $rs>(src, u, t, singles, s1, s2);
+            run_kind::<$m, Singles, $ws, $wst, $rs>(src, u, t, singles, out);
             let pairs = (0, t.pair_blocks, t.pairs.len());
-            run_kind::<$m, Pairs, $wp, $wpt, $rp>(src, u, t, pairs, s1, s2);
-            poles(src.coefficients, u, t, s1, s2);
+            run_kind::<$m, Pairs, $wp, $wpt, $rp>(src, u, t, pairs, out);
+            poles(src.coefficients, u, t, out);
         }
     };
 }
@@ -760,28 +826,22 @@ build!(
 // The baseline build (SSE2): two angles per register.
 build!(run_plain, Plain, 2, 2, 3, 2, 2, 1);
 
-fn dispatch(
-    c: Sources<'_>,
-    u: &[usize],
-    t: &BatchTable,
-    s1: &mut [Complex64],
-    s2: &mut [Complex64],
-) {
+fn dispatch(c: Sources<'_>, u: &[usize], t: &BatchTable, out: &mut Output<'_>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { run_avx512(c, u, t, s1, s2) };
+            return unsafe { run_avx512(c, u, t, out) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { run_avx2(c, u, t, s1, s2) };
+            return unsafe { run_avx2(c, u, t, out) };
         }
     }
-    run_plain(c, u, t, s1, s2)
+    run_plain(c, u, t, out)
 }
 
 #[cfg(test)]
@@ -789,7 +849,7 @@ mod tests {
     use super::*;
     use crate::mie::{Mie, max_terms};
 
-    type Build = fn(Sources<'_>, &[usize], &BatchTable, &mut [Complex64], &mut [Complex64]);
+    type Build = fn(Sources<'_>, &[usize], &BatchTable, &mut Output<'_>);
 
     /// Every build this machine runs, by name: the baseline always, AVX2 and AVX-512 where detected.
     fn builds() -> Vec<(&'static str, Build)> {
@@ -800,15 +860,11 @@ mod tests {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") && has!("fma") {
                 // SAFETY: the features the build is compiled for were detected at run time.
-                b.push(("avx2", |c, u, t, s1, s2| unsafe {
-                    run_avx2(c, u, t, s1, s2)
-                }));
+                b.push(("avx2", |c, u, t, o| unsafe { run_avx2(c, u, t, o) }));
             }
             if has!("avx512f") && has!("fma") {
                 // SAFETY: as above.
-                b.push(("avx512", |c, u, t, s1, s2| unsafe {
-                    run_avx512(c, u, t, s1, s2)
-                }));
+                b.push(("avx512", |c, u, t, o| unsafe { run_avx512(c, u, t, o) }));
             }
         }
         b
@@ -857,6 +913,17 @@ mod tests {
         );
         bare.resum(&table, &mut g1, &mut g2).unwrap();
         assert_eq!((&g1, &g2), (&f1, &f2));
+        // |S1|², |S2|² straight from the kernels, evaluated and summed again: the amplitudes' norms.
+        let (mut i1, mut i2) = (vec![f64::NAN; count * a], vec![f64::NAN; count * a]);
+        let norms = |v: &[Complex64]| v.iter().map(|s| s.norm_sqr()).collect::<Vec<f64>>();
+        bare.evaluate_intensities(xs, m, &table, &mut i1, &mut i2)
+            .unwrap();
+        assert_eq!((&i1, &i2), (&norms(&f1), &norms(&f2)));
+        bare.evaluate(xs, m, &one_angle, &mut o1, &mut o2).unwrap();
+        i1.fill(f64::NAN);
+        i2.fill(f64::NAN);
+        bare.resum_intensities(&table, &mut i1, &mut i2).unwrap();
+        assert_eq!((&i1, &i2), (&norms(&f1), &norms(&f2)));
         let mut results = vec![("evaluate", e1, e2), ("evaluate without vectors", f1, f2)];
         // Every term, the rows from the coefficient vectors (not the lanes').
         let stride = count.next_multiple_of(MAX_R).div_ceil(LANES);
@@ -877,7 +944,12 @@ mod tests {
                 rows: rows.as_flattened(),
                 stride: stride * LANES,
             };
-            build(src, &used, &table, &mut b1, &mut b2);
+            build(
+                src,
+                &used,
+                &table,
+                &mut Output::Amplitudes(&mut b1, &mut b2),
+            );
             results.push((name, b1, b2));
         }
         let (mut r1, mut r2) = (vec![Complex64::default(); a], vec![Complex64::default(); a]);

@@ -352,25 +352,38 @@ struct Scratch {
     s1: Vec<Complex64>,
     s2: Vec<Complex64>,
     batch: BatchEvaluator,
-    /// S1, S2 of a panel's 15 radii, radius-major (only with a [`BatchTable`]).
-    b1: Vec<Complex64>,
-    b2: Vec<Complex64>,
+    /// |S1|², |S2|² of a panel's 15 radii, radius-major (with a [`BatchTable`]; one radius's
+    /// without).
+    i1: Vec<f64>,
+    i2: Vec<f64>,
+    /// A panel's Gauss sums, one radius's integrand and the Kronrod − Gauss differences at the
+    /// evaluated angles: kept, so that a panel allocates only what it keeps (its Kronrod sums and
+    /// error estimates). Fresh buffers for every panel cost the builder 5 % in the allocator and in
+    /// first-touch page faults.
+    gauss: Vec<f64>,
+    one: Vec<f64>,
+    diff: Vec<f64>,
 }
 
 impl Scratch {
-    /// The batch evaluator, and `b1`, `b2` as `len` amplitudes each. They only grow: the stages alternate between the proxy's
-    /// few angles and the full stage's many on the same scratch, and shrinking would make every
-    /// growth zero the buffers again.
-    fn amplitudes(
-        &mut self,
-        len: usize,
-    ) -> (&mut BatchEvaluator, &mut [Complex64], &mut [Complex64]) {
-        if self.b1.len() < len {
-            self.b1.resize(len, Complex64::default());
-            self.b2.resize(len, Complex64::default());
+    /// The batch evaluator, and `i1`, `i2` as `len` intensities each. They only grow: the stages
+    /// alternate between the proxy's few angles and the full stage's many on the same scratch, and
+    /// shrinking would make every growth zero the buffers again.
+    fn intensities(&mut self, len: usize) -> (&mut BatchEvaluator, &mut [f64], &mut [f64]) {
+        if self.i1.len() < len {
+            self.i1.resize(len, 0.0);
+            self.i2.resize(len, 0.0);
         }
-        (&mut self.batch, &mut self.b1[..len], &mut self.b2[..len])
+        (&mut self.batch, &mut self.i1[..len], &mut self.i2[..len])
     }
+}
+
+/// `buf` taken out of its scratch as `len` zeros (its allocation kept; put it back after).
+fn take_zeroed(buf: &mut Vec<f64>, len: usize) -> Vec<f64> {
+    let mut v = std::mem::take(buf);
+    v.clear();
+    v.resize(len, 0.0);
+    v
 }
 
 /// Scratches kept for the whole build and lent to each parallel job. rayon's `map_init` makes a new
@@ -433,31 +446,42 @@ impl Wavelength<'_> {
             return Ok(0);
         }
         let x = self.k * r;
-        let c = scratch
-            .mie
-            .evaluate(x, self.m, self.angles, &mut scratch.s1, &mut scratch.s2)?;
-        Ok(self.accumulate(r, weight, c, &scratch.s1, &scratch.s2, value))
+        let j = self.angles.len();
+        let Scratch {
+            mie,
+            s1,
+            s2,
+            i1,
+            i2,
+            ..
+        } = scratch;
+        let c = mie.evaluate(x, self.m, self.angles, s1, s2)?;
+        i1.clear();
+        i1.extend(s1.iter().map(|s| s.norm_sqr()));
+        i2.clear();
+        i2.extend(s2.iter().map(|s| s.norm_sqr()));
+        Ok(self.accumulate(r, weight, c, &i1[..j], &i2[..j], value))
     }
 
     /// `value += weight ×` the integrand of the sphere of radius r with coefficients `c` and
-    /// amplitudes `s1`, `s2`; returns its number of terms.
+    /// intensities `i1` = |S1|², `i2` = |S2|²; returns its number of terms.
     fn accumulate(
         &self,
         r: f64,
         weight: f64,
         c: &MieCoefficients,
-        s1: &[Complex64],
-        s2: &[Complex64],
+        i1: &[f64],
+        i2: &[f64],
         value: &mut [f64],
     ) -> u64 {
         let e = c.efficiencies();
         let j = self.angles.len();
         let w_i = weight / (self.k * self.k);
-        for (q, s) in value[..j].iter_mut().zip(s1) {
-            *q += w_i * s.norm_sqr();
+        for (q, s) in value[..j].iter_mut().zip(i1) {
+            *q += w_i * s;
         }
-        for (q, s) in value[j..2 * j].iter_mut().zip(s2) {
-            *q += w_i * s.norm_sqr();
+        for (q, s) in value[j..2 * j].iter_mut().zip(i2) {
+            *q += w_i * s;
         }
         let area = std::f64::consts::PI * r * r * weight;
         let cross = &mut value[2 * j..];
@@ -477,8 +501,11 @@ impl Wavelength<'_> {
             batch: BatchEvaluator::new()
                 .with_term_cutoff(self.term_cutoff)
                 .without_coefficient_vectors(),
-            b1: Vec::new(),
-            b2: Vec::new(),
+            i1: Vec::new(),
+            i2: Vec::new(),
+            gauss: Vec::new(),
+            one: Vec::new(),
+            diff: Vec::new(),
         }
     }
 
@@ -501,12 +528,16 @@ impl Wavelength<'_> {
         if let Some(table) = self.table {
             // All 15 radii at once against the shared table (`mie::batch`).
             let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
-            let (batch, b1, b2) = scratch.amplitudes(15 * j);
-            batch.evaluate(&xs, self.m, table, b1, b2)?;
+            let (batch, i1, i2) = scratch.intensities(15 * j);
+            batch.evaluate_intensities(&xs, self.m, table, i1, i2)?;
             return self.batched_panel(a, b, scratch);
         }
         let q = 2 * j + N_CROSS;
-        let (mut kron, mut gauss, mut one) = (vec![0.0; q], vec![0.0; q], vec![0.0; q]);
+        let mut kron = vec![0.0; q];
+        let (mut gauss, mut one) = (
+            take_zeroed(&mut scratch.gauss, q),
+            take_zeroed(&mut scratch.one, q),
+        );
         let mut terms = 0;
         for (r, wk, wg) in kronrod::nodes(a, b) {
             let pdf = self.dist.pdf(r)?;
@@ -517,7 +548,9 @@ impl Wavelength<'_> {
                 gauss[i] += wg * one[i];
             }
         }
-        Ok(self.finish_panel(a, b, kron, gauss, terms))
+        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
+        (scratch.gauss, scratch.one) = (gauss, one);
+        Ok(panel)
     }
 
     /// The same span at this wavelength's angles from the coefficients `scratch.batch` holds for its
@@ -532,22 +565,26 @@ impl Wavelength<'_> {
             return Ok(None);
         };
         let j = self.angles.len();
-        let (batch, b1, b2) = scratch.amplitudes(15 * j);
-        batch.resum(table, b1, b2)?;
+        let (batch, i1, i2) = scratch.intensities(15 * j);
+        batch.resum_intensities(table, i1, i2)?;
         self.batched_panel(a, b, scratch).map(Some)
     }
 
-    /// The panel from its 15 radii's S1, S2 in `scratch.b1`, `b2` and their coefficients in
+    /// The panel from its 15 radii's |S1|², |S2|² in `scratch.i1`, `i2` and their coefficients in
     /// `scratch.batch`.
-    fn batched_panel(&self, a: f64, b: f64, scratch: &Scratch) -> Result<Panel, OpticsError> {
+    fn batched_panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
         let j = self.angles.len();
         let q = 2 * j + N_CROSS;
-        let (mut kron, mut gauss, mut one) = (vec![0.0; q], vec![0.0; q], vec![0.0; q]);
+        let mut kron = vec![0.0; q];
+        let (mut gauss, mut one) = (
+            take_zeroed(&mut scratch.gauss, q),
+            take_zeroed(&mut scratch.one, q),
+        );
         let mut terms = 0;
         let cs = scratch.batch.coefficients();
         for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
             let pdf = self.dist.pdf(*r)?;
-            let (s1, s2) = (&scratch.b1[i * j..][..j], &scratch.b2[i * j..][..j]);
+            let (s1, s2) = (&scratch.i1[i * j..][..j], &scratch.i2[i * j..][..j]);
             terms += scratch.batch.terms_used()[i] as u64;
             if *wg == 0.0 {
                 // A Kronrod-only node: straight into the Kronrod sums.
@@ -561,22 +598,30 @@ impl Wavelength<'_> {
                 *g += wg * o;
             }
         }
-        Ok(self.finish_panel(a, b, kron, gauss, terms))
+        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
+        (scratch.gauss, scratch.one) = (gauss, one);
+        Ok(panel)
     }
 
     /// A panel from its Kronrod and Gauss sums: the error estimate |K15 − G7| of i₁ + i₂ at the
     /// requested angles (carried there by the local interpolation), then of C_ext, C_sca.
-    fn finish_panel(&self, a: f64, b: f64, kron: Vec<f64>, gauss: Vec<f64>, terms: u64) -> Panel {
+    fn finish_panel(
+        &self,
+        a: f64,
+        b: f64,
+        kron: Vec<f64>,
+        gauss: &[f64],
+        terms: u64,
+        diff: &mut Vec<f64>,
+    ) -> Panel {
         let j = self.angles.len();
-        let diff: Vec<f64> = (0..j)
-            .map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i])
-            .collect();
-        let diff = match self.interp {
-            Some(i) => i.apply_local(&diff),
-            None => diff,
-        };
-        let mut err = Vec::with_capacity(diff.len() + 2);
-        err.extend(diff.iter().map(|d| d.abs()));
+        diff.clear();
+        diff.extend((0..j).map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i]));
+        let mut err = Vec::with_capacity(self.interp.map_or(j, |i| i.requested) + 2);
+        match self.interp {
+            Some(i) => i.apply_local_abs(diff, &mut err),
+            None => err.extend(diff.iter().map(|d| d.abs())),
+        }
         err.push((kron[2 * j] - gauss[2 * j]).abs());
         err.push((kron[2 * j + 1] - gauss[2 * j + 1]).abs());
         Panel {
@@ -949,13 +994,13 @@ fn axpy_columns_avx2(columns: &[f64], v: &[f64], out: &mut [f64]) {
 }
 
 impl AngleInterpolation {
-    /// Values at the nodes → values at the requested angles by the local interpolation (for error
-    /// estimates only).
-    fn apply_local(&self, at_nodes: &[f64]) -> Vec<f64> {
-        self.local
-            .iter()
-            .map(|(start, w)| w.iter().zip(&at_nodes[*start..]).map(|(w, v)| w * v).sum())
-            .collect()
+    /// Values at the nodes → their moduli at the requested angles by the local interpolation (for
+    /// error estimates only), appended to `out`.
+    fn apply_local_abs(&self, at_nodes: &[f64], out: &mut Vec<f64>) {
+        out.extend(self.local.iter().map(|(start, w)| {
+            let v: f64 = w.iter().zip(&at_nodes[*start..]).map(|(w, v)| w * v).sum();
+            v.abs()
+        }));
     }
 
     /// Number of nodes.
