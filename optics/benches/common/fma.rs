@@ -103,4 +103,3 @@ pub fn run(iters: usize, wide: bool) -> (f64, f64, &'static str) {
     let wall = t.elapsed().as_secs_f64();
     (flops / wall, flops / (thread_cpu_seconds() - cpu), name)
 }
-
