@@ -297,20 +297,22 @@ impl BatchEvaluator {
         }
         self.stride = stride;
         self.reached.clear();
-        for (g, ((group, cs), lanes)) in xs
-            .chunks(LANES)
-            .zip(self.coefficients.chunks_mut(LANES))
-            .zip(&mut self.lanes)
+        // Two groups to a call: they share the chains of divisions of the logarithmic derivatives.
+        for (p, ((pair, cs), lanes)) in xs
+            .chunks(2 * LANES)
+            .zip(self.coefficients.chunks_mut(2 * LANES))
+            .zip(self.lanes.chunks_mut(2))
             .enumerate()
         {
             let sink = RowSink {
                 rows: &mut self.rows,
                 stride,
-                group: g,
+                group: 2 * p,
             };
             let vectors = !self.skip_vectors;
-            let r = compute_lanes(group, m, self.term_cutoff, vectors, cs, lanes, Some(sink))?;
-            self.reached.push(r);
+            let r = compute_lanes(pair, m, self.term_cutoff, vectors, cs, lanes, Some(sink))?;
+            self.reached
+                .extend_from_slice(&r[..pair.len().div_ceil(LANES)]);
         }
         self.used.clear();
         for c in &self.coefficients[..xs.len()] {

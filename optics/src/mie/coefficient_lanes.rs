@@ -1,5 +1,5 @@
-//! The coefficients aₙ, bₙ of up to [`LANES`] spheres of the same index at once, one sphere per SIMD
-//! lane: the same method as [`super::coefficients`] (BH 4.88 with the regular part Eₙ of the
+//! The coefficients aₙ, bₙ of up to 2 × [`LANES`] spheres of the same index at once, one sphere per
+//! SIMD lane: the same method as [`super::coefficients`] (BH 4.88 with the regular part Eₙ of the
 //! logarithmic derivative, Lentz's start, ψₙ upward below x and by the ratio above, each coefficient
 //! as r/(r − i) or 1/(1 − iw)), arranged so that the compiler vectorises across spheres.
 //!
@@ -8,9 +8,12 @@
 //! 50 ns per order (BENCHMARKS.md §2.1). Eight spheres side by side fill the vector divider instead.
 //! The differences from the scalar code, all inside the validated domain:
 //!
-//! * every lane runs to the highest top order of the group (starting the downward recurrence higher
-//!   is exact: the start is the continued fraction at that order); each lane keeps its own terms by
-//!   the same tail test;
+//! * two groups of eight go through the logarithmic derivative together (its start and downward
+//!   recurrence are chains of divisions, each step waiting on the last: two vectors per step keep
+//!   the divider busy), and every lane runs from the highest top order of the two (starting the
+//!   downward recurrence higher is exact: the start is the continued fraction at that order); each
+//!   lane stops its continued fraction at its own convergence and keeps its own terms by the same
+//!   tail test;
 //! * the ψₙ branch (upward below x, ratio above) is chosen per lane by a select, both computed;
 //! * complex divisions are p·q̄/|q|² instead of Smith's algorithm, and each coefficient is N/(N − iC)
 //!   in one division. Inside the domain |q|² stays within 1e-300…1e300 (the largest, with χₙ at
@@ -68,7 +71,8 @@ pub struct RowSink<'a> {
     pub group: usize,
 }
 
-/// Coefficients of the spheres `xs` (1…[`LANES`] of them) at relative index `m` into `out[..xs.len()]`.
+/// Coefficients of the spheres `xs` (1…2·[`LANES`] of them: one or two groups of [`LANES`]) at
+/// relative index `m` into `out[..xs.len()]`, group g's buffers in `scratch[g]`.
 ///
 /// `sum_cutoff` (≥ 0) is where the angular sums of `mie::batch` may stop: each sphere also records
 /// how many terms come before the first one past Wiscombe's count whose (2n+1)(|aₙ| + |bₙ|) is below
@@ -76,50 +80,87 @@ pub struct RowSink<'a> {
 ///
 /// With `vectors` false `out`'s `a`, `b` are left empty, except for a lane the scalar code
 /// recomputed (its `sums` are `None`; its rows in `sink` are the lanes' and must be written again).
-/// With a `sink`, the rows of the batched sums go there (see [`RowSink`]). Returns the last order the
-/// lanes reached (every lane's terms end at or before it).
+/// With a `sink`, the rows of the batched sums go there (see [`RowSink`]; the second group's at
+/// `sink.group + 1`). Returns, per group, the last order the lanes reached (every lane's terms end
+/// at or before it; 0 for a group not there).
+///
+/// Two groups share the logarithmic derivative's start and downward recurrence: those are chains of
+/// divisions, each order waiting on the last, and two groups side by side (two vectors per step)
+/// keep the divider busy where one leaves it waiting on latency.
 pub fn compute_lanes(
     xs: &[f64],
     m: Complex64,
     sum_cutoff: f64,
     vectors: bool,
     out: &mut [MieCoefficients],
-    scratch: &mut LaneScratch,
+    scratch: &mut [LaneScratch],
     sink: Option<RowSink<'_>>,
-) -> Result<usize, OpticsError> {
+) -> Result<[usize; 2], OpticsError> {
     let k = xs.len();
-    if k == 0 || k > LANES || out.len() < k {
+    let count = k.div_ceil(LANES);
+    if k == 0 || k > 2 * LANES || out.len() < k || scratch.len() < count {
         return Err(OpticsError::InvalidList {
             name: "coefficient lanes",
-            reason: format!("1 to {LANES} spheres and as many outputs; got {k}"),
+            reason: format!(
+                "1 to {} spheres, as many outputs and a scratch per {LANES}; got {k}",
+                2 * LANES
+            ),
         });
     }
     for &x in xs {
         check_domain(x, m)?;
     }
-    let x: V = std::array::from_fn(|l| xs[l.min(k - 1)]);
-    let nmax = x.iter().map(|&x| max_order(x)).max().unwrap_or(1);
+    let groups: Vec<Group> = xs
+        .chunks(LANES)
+        .map(|g| {
+            let x: V = std::array::from_fn(|l| g[l.min(g.len() - 1)]);
+            Group {
+                x,
+                real: g.len(),
+                m,
+                nmax: x.iter().map(|&x| max_order(x)).max().unwrap_or(1),
+                cut: sum_cutoff.max(0.0),
+            }
+        })
+        .collect();
+    let nmax = groups.iter().map(|g| g.nmax).max().unwrap_or(1);
     if let Some(sink) = &sink
-        && (sink.group >= sink.stride || sink.rows.len() < nmax * sink.stride)
+        && (sink.group + count > sink.stride || sink.rows.len() < nmax * sink.stride)
     {
         return Err(OpticsError::InvalidList {
             name: "coefficient lanes",
             reason: format!(
-                "rows for {nmax} orders at stride {} (group {}); got {}",
+                "rows for {nmax} orders at stride {} (groups from {}); got {}",
                 sink.stride,
                 sink.group,
                 sink.rows.len()
             ),
         });
     }
-    let group = Group {
-        x,
-        real: k,
-        m,
-        nmax,
-        cut: sum_cutoff.max(0.0),
-    };
-    let (sums, reached) = dispatch(&group, scratch, sink);
+    let results = dispatch(&groups, nmax, scratch, sink);
+    let mut reached = [0; 2];
+    for (g, ((group, outs), (sums, r))) in groups
+        .iter()
+        .zip(out.chunks_mut(LANES))
+        .zip(results)
+        .enumerate()
+    {
+        reached[g] = r;
+        finish_group(group, &sums, vectors, outs, &scratch[g])?;
+    }
+    Ok(reached)
+}
+
+/// The outputs of one group from its lanes' sums (and its aₙ, bₙ with `vectors`); a lane whose
+/// results are not all finite is recomputed by the scalar code.
+fn finish_group(
+    group: &Group,
+    sums: &Sums,
+    vectors: bool,
+    out: &mut [MieCoefficients],
+    scratch: &LaneScratch,
+) -> Result<(), OpticsError> {
+    let (x, m, k) = (group.x, group.m, group.real);
     // aₙ, bₙ out of the lanes order by order (each order's four vectors read once; a lane-by-lane
     // copy reads them eight times with a 64-byte stride: 6 % slower over the coefficients).
     let terms_of: [usize; LANES] = std::array::from_fn(|l| sums[l].0.0);
@@ -166,7 +207,7 @@ pub fn compute_lanes(
             o.compute(x[l], m)?;
         }
     }
-    Ok(reached)
+    Ok(())
 }
 
 /// One group's spheres (the lanes past `real` repeat the last one) and what is fixed for them.
@@ -174,7 +215,7 @@ struct Group {
     x: V,
     real: usize,
     m: Complex64,
-    /// The top order: the largest `max_order` of the lanes.
+    /// The group's top order: the largest `max_order` of its lanes.
     nmax: usize,
     /// The sums' cutoff (`sum_cutoff`).
     cut: f64,
@@ -191,13 +232,20 @@ type Sums = [(
 /// (Lentz 1976 eq. 5, modified Lentz method), all lanes stepping together until every one has
 /// converged to 1e-16; a lane that does not converge within the cap gets the scalar start.
 #[inline(always)]
-fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> (V, V, V) {
+fn lentz_starts<const N: usize>(
+    iz_re: &[f64; N],
+    iz_im: &[f64; N],
+    ix: &[f64; N],
+    n: usize,
+    m: Complex64,
+    x: &[f64; N],
+) -> ([f64; N], [f64; N], [f64; N]) {
     const TINY: f64 = 1e-300;
     let b = |k: usize| 2.0 * (n + k) as f64 + 3.0;
-    let (mut fr, mut fi, mut fx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    let (mut cr, mut ci, mut cx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    let (mut dr, mut di, mut dx) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    for l in 0..LANES {
+    let (mut fr, mut fi, mut fx) = ([0.0; N], [0.0; N], [0.0; N]);
+    let (mut cr, mut ci, mut cx) = ([0.0; N], [0.0; N], [0.0; N]);
+    let (mut dr, mut di, mut dx) = ([0.0; N], [0.0; N], [0.0; N]);
+    for l in 0..N {
         fr[l] = b(0) * iz_re[l];
         fi[l] = b(0) * iz_im[l];
         fx[l] = b(0) * ix[l];
@@ -205,10 +253,10 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
     }
     let cap = 100_000 + 4 * x.iter().fold(0.0f64, |a, &v| a.max(v * m.norm())) as usize;
     let mut converged = false;
+    let mut done = [false; N];
     for k in 1..cap {
         let bk = b(k);
-        let mut change = [0.0; LANES];
-        for l in 0..LANES {
+        for l in 0..N {
             // d ← 1/(b_k − d), c ← b_k − 1/c, f ← f·c·d (complex, then real).
             let (br, bi) = (bk * iz_re[l], bk * iz_im[l]);
             let (er, ei) = (br - dr[l], bi - di[l]);
@@ -221,24 +269,29 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
             ci[l] = bi - ici;
             let (tr, ti) = (cr[l] * dr[l] - ci[l] * di[l], cr[l] * di[l] + ci[l] * dr[l]);
             let (gr, gi) = (fr[l] * tr - fi[l] * ti, fr[l] * ti + fi[l] * tr);
-            fr[l] = gr;
-            fi[l] = gi;
+            // A lane that has converged keeps its value (as the scalar code stops there).
+            fr[l] = if done[l] { fr[l] } else { gr };
+            fi[l] = if done[l] { fi[l] } else { gi };
             let bx = bk * ix[l];
             let ex = bx - dx[l];
             dx[l] = 1.0 / if ex == 0.0 { TINY } else { ex };
             cx[l] = bx - 1.0 / if cx[l] == 0.0 { TINY } else { cx[l] };
             let tx = cx[l] * dx[l];
-            fx[l] *= tx;
-            change[l] = ((tr - 1.0).abs() + ti.abs()).max((tx - 1.0).abs());
+            fx[l] = if done[l] { fx[l] } else { fx[l] * tx };
+            let change = ((tr - 1.0).abs() + ti.abs()).max((tx - 1.0).abs());
+            done[l] = done[l] || change < 1e-16;
         }
-        // (Not a running max inside the loop above: that reduction would keep it scalar.)
-        if change.iter().all(|&c| c < 1e-16) {
+        // Each lane stops at its own convergence. (Waiting for every lane's factor to be within
+        // 1e-16 of 1 at the same step, as this did first, kept the lanes going long past it: after
+        // convergence a lane's c·d is 1 or a rounding away at random, so eight of them at once took
+        // 3–4× the steps, and sixteen a hundred times.)
+        if done.iter().all(|&d| d) {
             converged = true;
             break;
         }
     }
-    let (mut er, mut ei, mut ex) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    for l in 0..LANES {
+    let (mut er, mut ei, mut ex) = ([0.0; N], [0.0; N], [0.0; N]);
+    for l in 0..N {
         let inv = 1.0 / (fr[l] * fr[l] + fi[l] * fi[l]).max(TINY);
         er[l] = -fr[l] * inv;
         ei[l] = fi[l] * inv;
@@ -252,9 +305,106 @@ fn lentz_starts(iz_re: &V, iz_im: &V, ix: &V, n: usize, m: Complex64, x: &V) -> 
     (er, ei, ex)
 }
 
+/// Eₙ(mx) and Eₙ(x) for n ≤ `nmax` of the N lanes of `x` (one group of [`LANES`] or two side by
+/// side) into the groups' scratches: Lentz's start at `nmax` (starting higher than a group's own top
+/// order is exact: the start is the continued fraction at that order), then the downward recurrence.
+#[inline(always)]
+fn log_derivatives<const N: usize>(x: &[f64; N], m: Complex64, nmax: usize, s: &mut [LaneScratch]) {
+    // 1/z and 1/x per lane.
+    let mut iz_re = [0.0; N];
+    let mut iz_im = [0.0; N];
+    let mut ix = [0.0; N];
+    for l in 0..N {
+        let iz = (m * x[l]).inv();
+        iz_re[l] = iz.re;
+        iz_im[l] = iz.im;
+        ix[l] = 1.0 / x[l];
+    }
+    let groups = N / LANES;
+    let store = |s: &mut [LaneScratch], n: usize, re: &[f64; N], im: &[f64; N], e_x: &[f64; N]| {
+        for (h, g) in s.iter_mut().enumerate().take(groups) {
+            g.e_mx_re[n] = std::array::from_fn(|l| re[h * LANES + l]);
+            g.e_mx_im[n] = std::array::from_fn(|l| im[h * LANES + l]);
+            g.e_x[n] = std::array::from_fn(|l| e_x[h * LANES + l]);
+        }
+    };
+    let (sr, si, sx) = lentz_starts(&iz_re, &iz_im, &ix, nmax, m, x);
+    store(s, nmax, &sr, &si, &sx);
+    // Eₙ₋₁ = −1/((2n+1)/z + Eₙ) downward, both arguments (logderiv's recurrence).
+    // The running values stay in registers: reading them back from the arrays would put a
+    // store-to-load forwarding on the chain of divisions.
+    let (mut hi_re, mut hi_im, mut hi_x) = (sr, si, sx);
+    for n in (1..=nmax).rev() {
+        let c = 2.0 * n as f64 + 1.0;
+        let (mut lo_re, mut lo_im, mut lo_x) = ([0.0; N], [0.0; N], [0.0; N]);
+        for l in 0..N {
+            let wr = c * iz_re[l] + hi_re[l];
+            let wi = c * iz_im[l] + hi_im[l];
+            let d = 1.0 / (wr * wr + wi * wi).max(f64::MIN_POSITIVE);
+            lo_re[l] = -wr * d;
+            lo_im[l] = wi * d;
+            let w = c * ix[l] + hi_x[l];
+            lo_x[l] = -1.0 / if w == 0.0 { f64::MIN_POSITIVE } else { w };
+        }
+        store(s, n - 1, &lo_re, &lo_im, &lo_x);
+        (hi_re, hi_im, hi_x) = (lo_re, lo_im, lo_x);
+    }
+}
+
+/// One or two groups: their logarithmic derivatives together (up to the larger top order), then
+/// each group's coefficients, sums and rows (the second group's rows at `sink.group + 1`).
 #[inline(always)]
 fn lanes_body<M: MulAdd>(
+    groups: &[Group],
+    nmax: usize,
+    scratch: &mut [LaneScratch],
+    mut sink: Option<RowSink<'_>>,
+) -> [(Sums, usize); 2] {
+    let rows = nmax + 1;
+    for s in scratch.iter_mut().take(groups.len()) {
+        for v in [
+            &mut s.e_mx_re,
+            &mut s.e_mx_im,
+            &mut s.e_x,
+            &mut s.a_re,
+            &mut s.a_im,
+            &mut s.b_re,
+            &mut s.b_im,
+            &mut s.ab,
+        ] {
+            // Every row a lane reads is written below first: grow, never clear.
+            if v.len() < rows {
+                v.resize(rows, [0.0; LANES]);
+            }
+        }
+    }
+    if let [a, b] = groups {
+        let x: [f64; 2 * LANES] =
+            std::array::from_fn(|l| if l < LANES { a.x[l] } else { b.x[l - LANES] });
+        log_derivatives(&x, a.m, nmax, scratch);
+    } else {
+        log_derivatives(&groups[0].x, groups[0].m, nmax, scratch);
+    }
+    let mut out = [
+        ([Default::default(); LANES], 0),
+        ([Default::default(); LANES], 0),
+    ];
+    for (g, (group, s)) in groups.iter().zip(scratch.iter_mut()).enumerate() {
+        let sink = sink.as_mut().map(|k| RowSink {
+            rows: &mut *k.rows,
+            stride: k.stride,
+            group: k.group + g,
+        });
+        out[g] = passes::<M>(group, nmax, s, sink);
+    }
+    out
+}
+
+/// One group's coefficients from its logarithmic derivatives in `s`, then its sums and rows.
+#[inline(always)]
+fn passes<M: MulAdd>(
     group: &Group,
+    nmax: usize,
     s: &mut LaneScratch,
     mut sink: Option<RowSink<'_>>,
 ) -> (Sums, usize) {
@@ -262,26 +412,9 @@ fn lanes_body<M: MulAdd>(
         ref x,
         real,
         m,
-        nmax,
         cut,
+        ..
     } = *group;
-    let rows = nmax + 1;
-    for v in [
-        &mut s.e_mx_re,
-        &mut s.e_mx_im,
-        &mut s.e_x,
-        &mut s.a_re,
-        &mut s.a_im,
-        &mut s.b_re,
-        &mut s.b_im,
-        &mut s.ab,
-    ] {
-        // Every row a lane reads is written below first: grow, never clear.
-        if v.len() < rows {
-            v.resize(rows, [0.0; LANES]);
-        }
-    }
-    // 1/z and 1/x per lane.
     let mut iz_re = [0.0; LANES];
     let mut iz_im = [0.0; LANES];
     let mut ix = [0.0; LANES];
@@ -291,32 +424,6 @@ fn lanes_body<M: MulAdd>(
         iz_im[l] = iz.im;
         ix[l] = 1.0 / x[l];
     }
-    let (sr, si, sx) = lentz_starts(&iz_re, &iz_im, &ix, nmax, m, x);
-    s.e_mx_re[nmax] = sr;
-    s.e_mx_im[nmax] = si;
-    s.e_x[nmax] = sx;
-    // Eₙ₋₁ = −1/((2n+1)/z + Eₙ) downward, both arguments (logderiv's recurrence).
-    // The running values stay in registers: reading them back from the arrays would put a
-    // store-to-load forwarding on the chain of divisions.
-    let (mut hi_re, mut hi_im, mut hi_x) = (sr, si, sx);
-    for n in (1..=nmax).rev() {
-        let c = 2.0 * n as f64 + 1.0;
-        let (mut lo_re, mut lo_im, mut lo_x) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        for l in 0..LANES {
-            let wr = c * iz_re[l] + hi_re[l];
-            let wi = c * iz_im[l] + hi_im[l];
-            let d = 1.0 / (wr * wr + wi * wi).max(f64::MIN_POSITIVE);
-            lo_re[l] = -wr * d;
-            lo_im[l] = wi * d;
-            let w = c * ix[l] + hi_x[l];
-            lo_x[l] = -1.0 / if w == 0.0 { f64::MIN_POSITIVE } else { w };
-        }
-        s.e_mx_re[n - 1] = lo_re;
-        s.e_mx_im[n - 1] = lo_im;
-        s.e_x[n - 1] = lo_x;
-        (hi_re, hi_im, hi_x) = (lo_re, lo_im, lo_x);
-    }
-
     let inv_m = m.inv();
     let k2 = inv_m * inv_m - 1.0;
     let mut psi_prev = [0.0; LANES];
@@ -543,34 +650,37 @@ fn coefficient<M: MulAdd>(nr: f64, ni: f64, cr: f64, ci: f64) -> (f64, f64, f64)
     (re, im, ab)
 }
 
+/// The lanes' results of one call: per group, its sums and the last order reached.
+type Results = [(Sums, usize); 2];
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn lanes_avx512(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
-    lanes_body::<Fused>(g, s, sink)
+fn lanes_avx512(g: &[Group], n: usize, s: &mut [LaneScratch], k: Option<RowSink<'_>>) -> Results {
+    lanes_body::<Fused>(g, n, s, k)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn lanes_avx2(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
-    lanes_body::<Fused>(g, s, sink)
+fn lanes_avx2(g: &[Group], n: usize, s: &mut [LaneScratch], k: Option<RowSink<'_>>) -> Results {
+    lanes_body::<Fused>(g, n, s, k)
 }
 
-fn dispatch(g: &Group, s: &mut LaneScratch, sink: Option<RowSink<'_>>) -> (Sums, usize) {
+fn dispatch(g: &[Group], n: usize, s: &mut [LaneScratch], k: Option<RowSink<'_>>) -> Results {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { lanes_avx512(g, s, sink) };
+            return unsafe { lanes_avx512(g, n, s, k) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { lanes_avx2(g, s, sink) };
+            return unsafe { lanes_avx2(g, n, s, k) };
         }
     }
-    lanes_body::<Plain>(g, s, sink)
+    lanes_body::<Plain>(g, n, s, k)
 }
 
 #[cfg(test)]
@@ -590,6 +700,19 @@ mod tests {
             vec![343.7],
             vec![3000.0, 3000.2, 2999.9, 3001.0, 3000.5, 3000.7, 3000.1],
             vec![2.0e4, 2.0e4 + 0.3],
+            // Two groups sharing the start and the downward recurrence: a panel's 15 radii, and
+            // groups of very different top orders (the first group's recurrence starts far above
+            // its own).
+            (0..15).map(|i| 200.0 + 0.033 * i as f64).collect(),
+            (0..12)
+                .map(|i| {
+                    if i < 8 {
+                        0.5 + i as f64
+                    } else {
+                        900.0 + i as f64
+                    }
+                })
+                .collect(),
         ];
         let ms = [
             Complex64::new(1.333, 0.0),
@@ -599,8 +722,8 @@ mod tests {
             Complex64::new(10.0, 10.0),
             Complex64::new(0.5, 0.0),
         ];
-        let mut scratch = LaneScratch::default();
-        let mut out = vec![MieCoefficients::default(); LANES];
+        let mut scratch = vec![LaneScratch::default(), LaneScratch::default()];
+        let mut out = vec![MieCoefficients::default(); 2 * LANES];
         for m in ms {
             for xs in &groups {
                 compute_lanes(xs, m, 0.0, true, &mut out, &mut scratch, None).unwrap();
@@ -618,7 +741,12 @@ mod tests {
                     // rounding is ε/|m − 1| of the coefficients: at m = 1.0001, x = 1.01 the two
                     // differ by 1.6e-12 of a₁, and a 50-digit evaluation (mpmath, BH 4.53) puts the
                     // lanes' fused a₁ at 8e-13 of it, the scalar code at 2.4e-12.
-                    let tol = 1e-12 + 4.0 * f64::EPSILON / (m - 1.0).norm();
+                    // And both codes' recurrences carry about ε per order over ~x orders, which
+                    // a sharp resonance amplifies: at x = 200.231, m = 1.333 a 40-digit mpmath
+                    // evaluation puts the scalar a₂₁₂ at 2.2e-12 of the truth, the lanes' at
+                    // 3.9e-12 (both about 20·x·ε), so the two may differ by twice that.
+                    let tol =
+                        1e-12 + 4.0 * f64::EPSILON / (m - 1.0).norm() + 64.0 * x * f64::EPSILON;
                     for (what, u, v) in [("a", got.a(), one.a()), ("b", got.b(), one.b())] {
                         for (n, (p, q)) in u.iter().zip(v).enumerate() {
                             assert!(
@@ -655,7 +783,7 @@ mod tests {
         let xs: Vec<f64> = (0..8).map(|i| 20.0 + 47.3 * i as f64).collect();
         let m = Complex64::new(1.333, 1e-9);
         let mut out = vec![MieCoefficients::default(); LANES];
-        let mut scratch = LaneScratch::default();
+        let mut scratch = [LaneScratch::default()];
         for cut in [1e-12, 1e-6] {
             compute_lanes(&xs, m, cut, true, &mut out, &mut scratch, None).unwrap();
             for (c, &x) in out.iter().zip(&xs) {
@@ -684,11 +812,15 @@ mod tests {
 
     #[test]
     fn bad_groups_are_refused() {
-        let mut s = LaneScratch::default();
-        let mut out = vec![MieCoefficients::default(); LANES + 1];
+        let mut s = vec![LaneScratch::default(), LaneScratch::default()];
+        let mut out = vec![MieCoefficients::default(); 2 * LANES + 1];
         let m = Complex64::new(1.33, 0.0);
         assert!(compute_lanes(&[], m, 0.0, true, &mut out, &mut s, None).is_err());
-        assert!(compute_lanes(&[1.0; LANES + 1], m, 0.0, true, &mut out, &mut s, None).is_err());
+        let many = [1.0; 2 * LANES + 1];
+        assert!(compute_lanes(&many, m, 0.0, true, &mut out, &mut s, None).is_err());
+        // Two groups need two scratches.
+        let two = [1.0; LANES + 1];
+        assert!(compute_lanes(&two, m, 0.0, true, &mut out, &mut s[..1], None).is_err());
         assert!(compute_lanes(&[1.0, -1.0], m, 0.0, true, &mut out, &mut s, None).is_err());
         assert!(compute_lanes(&[1.0], m, 0.0, true, &mut [], &mut s, None).is_err());
     }
