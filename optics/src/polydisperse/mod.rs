@@ -407,6 +407,48 @@ impl Drop for Lease<'_> {
     }
 }
 
+/// The vectors of panels a stage has dropped (split parents, and their speculated full-stage
+/// panels), for its new panels to reuse: a panel keeps about 10 kB of sums and error estimates, and
+/// allocating them afresh while the parents are freed made the allocator hand memory back to the
+/// system and fault it in again, round after round (6 % of a build).
+#[derive(Default)]
+struct VecPool(std::sync::Mutex<Vec<Vec<f64>>>);
+
+impl VecPool {
+    /// An empty vector, with room from a dropped panel where there is one.
+    fn take(&self) -> Vec<f64> {
+        let mut v = self
+            .0
+            .lock()
+            .ok()
+            .and_then(|mut p| p.pop())
+            .unwrap_or_default();
+        v.clear();
+        v
+    }
+
+    /// `len` zeros.
+    fn zeros(&self, len: usize) -> Vec<f64> {
+        let mut v = self.take();
+        v.resize(len, 0.0);
+        v
+    }
+
+    /// A panel's vectors (and its speculated panel's) back to the pool.
+    fn give(&self, p: Panel) {
+        let Panel {
+            value, err, full, ..
+        } = p;
+        if let Ok(mut pool) = self.0.lock() {
+            pool.push(value);
+            pool.push(err);
+        }
+        if let Some(f) = full {
+            self.give(*f);
+        }
+    }
+}
+
 /// Everything fixed for one wavelength.
 struct Wavelength<'a> {
     k: f64,
@@ -422,6 +464,8 @@ struct Wavelength<'a> {
     interp: Option<&'a AngleInterpolation>,
     /// The build's scratches (every stage and wavelength uses the same term cutoff).
     pool: &'a ScratchPool,
+    /// This stage's dropped panels' vectors.
+    vecs: &'a VecPool,
 }
 
 impl Wavelength<'_> {
@@ -533,7 +577,7 @@ impl Wavelength<'_> {
             return self.batched_panel(a, b, scratch);
         }
         let q = 2 * j + N_CROSS;
-        let mut kron = vec![0.0; q];
+        let mut kron = self.vecs.zeros(q);
         let (mut gauss, mut one) = (
             take_zeroed(&mut scratch.gauss, q),
             take_zeroed(&mut scratch.one, q),
@@ -575,7 +619,7 @@ impl Wavelength<'_> {
     fn batched_panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
         let j = self.angles.len();
         let q = 2 * j + N_CROSS;
-        let mut kron = vec![0.0; q];
+        let mut kron = self.vecs.zeros(q);
         let (mut gauss, mut one) = (
             take_zeroed(&mut scratch.gauss, q),
             take_zeroed(&mut scratch.one, q),
@@ -617,7 +661,8 @@ impl Wavelength<'_> {
         let j = self.angles.len();
         diff.clear();
         diff.extend((0..j).map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i]));
-        let mut err = Vec::with_capacity(self.interp.map_or(j, |i| i.requested) + 2);
+        let mut err = self.vecs.take();
+        err.reserve(self.interp.map_or(j, |i| i.requested) + 2);
         match self.interp {
             Some(i) => i.apply_local_abs(diff, &mut err),
             None => err.extend(diff.iter().map(|d| d.abs())),
@@ -744,6 +789,7 @@ pub fn build_with_options(
             None => AngleSet::from_degrees(&req.angles_deg)?,
         };
         let table = batch_table(req, &angles, n_max, kernel)?;
+        let (full_vecs, proxy_vecs) = (VecPool::default(), VecPool::default());
         let wl = Wavelength {
             k: 2.0 * std::f64::consts::PI * req.medium_index / (l / 1000.0),
             dx0: req.initial_panel_dx,
@@ -754,11 +800,13 @@ pub fn build_with_options(
             dist: &req.distribution,
             interp: interp.as_ref(),
             pool: &pool,
+            vecs: &full_vecs,
         };
         let proxy = proxy_set.as_ref().map(|set| Wavelength {
             angles: set,
             table: proxy_table.as_ref(),
             interp: None,
+            vecs: &proxy_vecs,
             ..wl
         });
         let result = integrate_wavelength(
@@ -1161,7 +1209,7 @@ fn refine(
         let mut remove = batch;
         remove.sort_unstable_by(|a, b| b.cmp(a));
         for i in remove {
-            panels.swap_remove(i);
+            wl.vecs.give(panels.swap_remove(i));
         }
         panels.append(&mut new);
     };
