@@ -66,6 +66,9 @@ pub struct BatchTable {
     start: usize,
     pairs: Vec<(usize, usize)>,
     singles: Vec<usize>,
+    /// Whether `singles` are consecutive indices, going up (`Some(false)`) or down (`Some(true)`):
+    /// the stores then take W at a time.
+    singles_run: Option<bool>,
     forward: Vec<usize>,
     backward: Vec<usize>,
     angles: usize,
@@ -126,6 +129,13 @@ impl BatchTable {
             start,
             pairs: angles.pairs.iter().map(|p| (p.1, p.2)).collect(),
             singles: angles.singles.iter().map(|s| s.1).collect(),
+            singles_run: if angles.singles.windows(2).all(|w| w[1].1 == w[0].1 + 1) {
+                Some(false)
+            } else if angles.singles.windows(2).all(|w| w[1].1 + 1 == w[0].1) {
+                Some(true)
+            } else {
+                None
+            },
             forward: angles.forward.clone(),
             backward: angles.backward.clone(),
             angles: angles.len(),
@@ -177,6 +187,33 @@ impl Output<'_> {
             Output::Intensities(i1, i2) => {
                 i1[at] = s1.norm_sqr();
                 i2[at] = s2.norm_sqr();
+            }
+        }
+    }
+
+    /// S1 = S₊ + S₋, S2 = S₊ − S₋ of W angles at consecutive outputs from `at` (from `at` down, with
+    /// `down`), from the sums `s` (S₊ re, im, S₋ re, im): the same values as `put` angle by angle,
+    /// in a loop the compiler vectorises.
+    #[inline(always)]
+    fn put_run<const W: usize>(&mut self, at: usize, down: bool, s: &[[f64; W]; 4]) {
+        let start = if down { at + 1 - W } else { at };
+        let k = |j: usize| if down { W - 1 - j } else { j };
+        match self {
+            Output::Amplitudes(a1, a2) => {
+                let (o1, o2) = (&mut a1[start..start + W], &mut a2[start..start + W]);
+                for j in 0..W {
+                    o1[k(j)] = Complex64::new(s[0][j] + s[2][j], s[1][j] + s[3][j]);
+                    o2[k(j)] = Complex64::new(s[0][j] - s[2][j], s[1][j] - s[3][j]);
+                }
+            }
+            Output::Intensities(i1, i2) => {
+                let (o1, o2) = (&mut i1[start..start + W], &mut i2[start..start + W]);
+                for j in 0..W {
+                    let (pr, pi) = (s[0][j] + s[2][j], s[1][j] + s[3][j]);
+                    let (mr, mi) = (s[0][j] - s[2][j], s[1][j] - s[3][j]);
+                    o1[k(j)] = pr * pr + pi * pi;
+                    o2[k(j)] = mr * mr + mi * mi;
+                }
             }
         }
     }
@@ -564,6 +601,17 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
         out: &mut Output<'_>,
     ) {
         let a = table.angles;
+        // The usual case, the singles in the angle set's order or its reverse (a request sorted up,
+        // Chebyshev nodes from 180° down): W consecutive outputs.
+        if let Some(down) = table.singles_run
+            && at + W <= table.singles.len()
+        {
+            let first = table.singles[at];
+            for (r, sr) in s.iter().enumerate().take(len) {
+                out.put_run((g * R + r) * a + first, down, sr);
+            }
+            return;
+        }
         for (r, sr) in s.iter().enumerate().take(len) {
             let base = (g * R + r) * a;
             for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
@@ -1018,6 +1066,16 @@ mod tests {
             assert!(terms.iter().any(|t| t % 2 == 1) && terms.iter().any(|t| t % 2 == 0));
             check_every_build(&deg, &xs, max_terms(43.0));
         }
+    }
+
+    /// Angles given from 180° down (as the builder's Chebyshev nodes are), 37 singles and the pole:
+    /// the stores that take a run of outputs backwards give the one-sphere values, in every build.
+    #[test]
+    fn descending_angles_match_the_one_sphere_recurrence() {
+        let deg: Vec<f64> = (0..=37).map(|i| 180.0 - 0.8 * i as f64).collect();
+        let angles = AngleSet::from_degrees(&deg).unwrap();
+        assert!(angles.pairs.is_empty() && angles.singles.len() == 37);
+        check_every_build(&deg, &[3.0, 40.5, 41.0, 120.0], max_terms(120.0));
     }
 
     /// A term cutoff of 1e-12 drops terms and leaves S1, S2 (backscatter included) within 1e-9.
