@@ -318,7 +318,7 @@ impl BatchEvaluator {
             self.coefficients
                 .resize_with(xs.len(), MieCoefficients::default);
         }
-        // Coefficients eight spheres at a time, one per vector lane (`coefficient_lanes`), each
+        // Coefficients one sphere per vector lane, in groups of eight (`coefficient_lanes`), each
         // group writing its rows of the kernels straight into `rows`.
         let groups = xs.len().div_ceil(LANES);
         if self.lanes.len() < groups {
@@ -326,7 +326,7 @@ impl BatchEvaluator {
         }
         // Slots for every sphere a kernel group of up to MAX_R touches (an extra group of zero rows
         // where the last kernel group runs past the last lane group), orders for the top order, the
-        // pairs kernel's rounding up to even and a last order of padding (see `Rows`).
+        // pairs kernel's rounding up to even and a last order of padding (see `Sources`).
         let stride = xs.len().next_multiple_of(MAX_R).div_ceil(LANES);
         let orders = xs.iter().map(|&x| max_order(x)).max().unwrap_or(1) + 3;
         if self.rows.len() < orders * stride {
