@@ -110,19 +110,20 @@ pub fn compute_lanes(
     for &x in xs {
         check_domain(x, m)?;
     }
-    let groups: Vec<Group> = xs
-        .chunks(LANES)
-        .map(|g| {
-            let x: V = std::array::from_fn(|l| g[l.min(g.len() - 1)]);
-            Group {
-                x,
-                real: g.len(),
-                m,
-                nmax: x.iter().map(|&x| max_order(x)).max().unwrap_or(1),
-                cut: sum_cutoff.max(0.0),
-            }
-        })
-        .collect();
+    // (An array, not a vector: no allocation per call. A second group that is not there repeats
+    // the first and is not used.)
+    let all: [Group; 2] = std::array::from_fn(|g| {
+        let g = xs.chunks(LANES).nth(g).unwrap_or(&xs[..k.min(LANES)]);
+        let x: V = std::array::from_fn(|l| g[l.min(g.len() - 1)]);
+        Group {
+            x,
+            real: g.len(),
+            m,
+            nmax: x.iter().map(|&x| max_order(x)).max().unwrap_or(1),
+            cut: sum_cutoff.max(0.0),
+        }
+    });
+    let groups = &all[..count];
     let nmax = groups.iter().map(|g| g.nmax).max().unwrap_or(1);
     if let Some(sink) = &sink
         && (sink.group + count > sink.stride || sink.rows.len() < nmax * sink.stride)
@@ -137,7 +138,7 @@ pub fn compute_lanes(
             ),
         });
     }
-    let results = dispatch(&groups, nmax, scratch, sink);
+    let results = dispatch(groups, nmax, scratch, sink);
     let mut reached = [0; 2];
     for (g, ((group, outs), (sums, r))) in groups
         .iter()
