@@ -306,21 +306,23 @@ fn lentz_starts<const N: usize>(
     (er, ei, ex)
 }
 
+/// 1/z (re, im) with z = m·x, and 1/x, per lane.
+#[inline(always)]
+fn reciprocals<const N: usize>(x: &[f64; N], m: Complex64) -> ([f64; N], [f64; N], [f64; N]) {
+    let iz: [Complex64; N] = std::array::from_fn(|l| (m * x[l]).inv());
+    (
+        std::array::from_fn(|l| iz[l].re),
+        std::array::from_fn(|l| iz[l].im),
+        std::array::from_fn(|l| 1.0 / x[l]),
+    )
+}
+
 /// Eₙ(mx) and Eₙ(x) for n ≤ `nmax` of the N lanes of `x` (one group of [`LANES`] or two side by
 /// side) into the groups' scratches: Lentz's start at `nmax` (starting higher than a group's own top
 /// order is exact: the start is the continued fraction at that order), then the downward recurrence.
 #[inline(always)]
 fn log_derivatives<const N: usize>(x: &[f64; N], m: Complex64, nmax: usize, s: &mut [LaneScratch]) {
-    // 1/z and 1/x per lane.
-    let mut iz_re = [0.0; N];
-    let mut iz_im = [0.0; N];
-    let mut ix = [0.0; N];
-    for l in 0..N {
-        let iz = (m * x[l]).inv();
-        iz_re[l] = iz.re;
-        iz_im[l] = iz.im;
-        ix[l] = 1.0 / x[l];
-    }
+    let (iz_re, iz_im, ix) = reciprocals(x, m);
     let groups = N / LANES;
     let store = |s: &mut [LaneScratch], n: usize, re: &[f64; N], im: &[f64; N], e_x: &[f64; N]| {
         for (h, g) in s.iter_mut().enumerate().take(groups) {
@@ -416,15 +418,7 @@ fn passes<M: MulAdd>(
         cut,
         ..
     } = *group;
-    let mut iz_re = [0.0; LANES];
-    let mut iz_im = [0.0; LANES];
-    let mut ix = [0.0; LANES];
-    for l in 0..LANES {
-        let iz = (m * x[l]).inv();
-        iz_re[l] = iz.re;
-        iz_im[l] = iz.im;
-        ix[l] = 1.0 / x[l];
-    }
+    let (iz_re, iz_im, ix) = reciprocals(x, m);
     let inv_m = m.inv();
     let k2 = inv_m * inv_m - 1.0;
     let mut psi_prev = [0.0; LANES];
