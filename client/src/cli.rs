@@ -544,7 +544,7 @@ fn run_lut_inspect(a: InspectArgs) -> Result<String, UsageError> {
     let t = glory_format::decode(&bytes)
         .map_err(|e| UsageError(format!("{}: {e}", a.file.display())))?;
     if a.json {
-        let mut s = serde_json::to_string(&crate::lut::inspect_json(&t))
+        let mut s = serde_json::to_string(&glory_format::json::table_json(&t))
             .map_err(|e| UsageError(e.to_string()))?;
         s.push('\n');
         return Ok(s);

@@ -15,19 +15,6 @@ use glory_optics::species::{DefaultDistribution, Species};
 use num_complex::Complex64;
 use serde::Deserialize;
 
-/// Version of the engine that computes tables; part of every key, so a new engine gives new ids.
-/// The suffix names what changes the numbers: the radius rule (Gauss–Kronrod 7/15, errors summed
-/// in absolute value), the initial panel width (0.5 in x), the series cut-off of the batched sums
-/// (terms below 1e-9 × tolerance of the largest), the proxy stage of 24 angles, the Chebyshev nodes
-/// in θ for the orders the sums use (`chebsum`), the coefficient lanes' fused multiply-adds
-/// (`fma`, a change of rounding) and their continued fractions stopping lane by lane (`lentz1`: the
-/// start of the logarithmic derivative no longer iterates past its convergence; 1e-15 changes).
-pub const ENGINE_VERSION: &str = concat!(
-    "glory-optics/",
-    env!("CARGO_PKG_VERSION"),
-    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma-lentz1"
-);
-
 /// Share of the tolerance allowed to the truncated tails of a distribution when its range is not
 /// given: the tails then carry less than `tolerance × TAIL_SHARE` of the number and of the r²-weighted
 /// moment.
@@ -161,7 +148,7 @@ pub fn prepare(spec: &TableSpec) -> Result<Prepared, FieldError> {
         angles_deg,
         tolerance,
         precision: spec.precision.unwrap_or(Precision::F32),
-        engine_version: ENGINE_VERSION.into(),
+        engine_version: glory_optics::ENGINE_VERSION.into(),
     };
     prepare_key(key)
 }
@@ -620,34 +607,6 @@ fn untruncated(
             }
             (Distribution::mixture(parts)?, lo, hi)
         }
-    })
-}
-
-/// The inspect view of a table, as `glory lut inspect --json` prints it and the HTTP API returns it
-/// for `Accept: application/json` (a contract: keep the names).
-pub fn inspect_json(t: &Table) -> serde_json::Value {
-    let rows = |v: &[f64]| -> Vec<Vec<f64>> {
-        v.chunks(t.angles_deg.len().max(1))
-            .map(|r| r.to_vec())
-            .collect()
-    };
-    serde_json::json!({
-        "id": t.id.as_str(),
-        "key": t.key,
-        "wavelengths_nm": t.wavelengths_nm,
-        "angles_deg": t.angles_deg,
-        "cext_um2": t.cext_um2,
-        "csca_um2": t.csca_um2,
-        "cabs_um2": t.cabs_um2,
-        "ssa": t.ssa,
-        "g": t.g,
-        "cback_um2_sr": t.cback_um2_sr,
-        "p11": rows(&t.p11),
-        "dolp": rows(&t.dolp),
-        "moments": t.moments,
-        "tolerance": t.tolerance,
-        "error_estimate": t.error_estimate,
-        "precision": t.precision.as_str(),
     })
 }
 

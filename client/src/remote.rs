@@ -471,7 +471,7 @@ impl Server {
         let table = verify(id, &a.body).map_err(|reason| {
             bad(format!(
                 "{reason} (the server may run another engine than this client's {})",
-                crate::lut::ENGINE_VERSION
+                glory_optics::ENGINE_VERSION
             ))
         })?;
         Ok(Fetched {

@@ -22,6 +22,7 @@
 //! ```
 
 pub mod canonical;
+pub mod json;
 mod codec;
 mod grid;
 mod interp;

@@ -27,3 +27,17 @@ pub mod species;
 pub mod water;
 
 pub use error::OpticsError;
+
+/// Version of the engine that computes tables; part of every key, so a new engine gives new ids.
+/// The suffix names what changes the numbers: the radius rule (Gauss–Kronrod 7/15, errors summed
+/// in absolute value), the initial panel width (0.5 in x), the series cut-off of the batched sums
+/// (terms below 1e-9 × tolerance of the largest), the proxy stage of 24 angles, the Chebyshev nodes
+/// in θ for the orders the sums use (`chebsum`), the coefficient lanes' fused multiply-adds
+/// (`fma`, a change of rounding) and their continued fractions stopping lane by lane (`lentz1`: the
+/// start of the logarithmic derivative no longer iterates past its convergence; 1e-15 changes).
+pub const ENGINE_VERSION: &str = concat!(
+    "glory-optics/",
+    env!("CARGO_PKG_VERSION"),
+    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma-lentz1"
+);
+

@@ -73,7 +73,7 @@ async fn real_tables_round_trip_with_the_cli_ids() {
         .json()
         .await
         .unwrap();
-    assert_eq!(view, glory_client::lut::inspect_json(&table));
+    assert_eq!(view, glory_format::json::table_json(&table));
 
     // Field errors name the field.
     for (body, pointer) in [

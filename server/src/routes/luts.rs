@@ -359,7 +359,7 @@ fn table_response(
 /// The inspect view: the same JSON as `glory lut inspect --json` (one view, defined in the client
 /// crate).
 pub fn json_view_of(entry: &CachedTable) -> serde_json::Value {
-    glory_client::lut::inspect_json(&entry.table)
+    glory_format::json::table_json(&entry.table)
 }
 
 #[cfg(test)]
