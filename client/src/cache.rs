@@ -75,19 +75,13 @@ pub enum Lookup {
 }
 
 /// A cache operation that failed on the file system.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("table cache {}: {error}", .path.display())]
 pub struct CacheError {
     pub path: PathBuf,
+    #[source]
     pub error: std::io::Error,
 }
-
-impl std::fmt::Display for CacheError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "table cache {}: {}", self.path.display(), self.error)
-    }
-}
-
-impl std::error::Error for CacheError {}
 
 fn err(path: &Path, error: std::io::Error) -> CacheError {
     CacheError {

@@ -1,24 +1,19 @@
-//! # glory-client
+//! # glory-client: the table client
 //!
-//! The client side of glory: the `glory` command-line tool (in `src/bin/glory.rs`), the table
-//! client with its shared local cache, and the CPU reference renderer.
+//! Where a program gets a glory table: [`Tables`] looks in the shared on-disk cache ([`cache`]) by
+//! the table's id (computed here from the request, with no server needed), then asks a glory
+//! server if one is configured ([`remote`]: blocking HTTP with retries, timeouts and jobs
+//! followed), else builds the table on this machine (offline mode, the default `build` feature),
+//! and keeps what it got in the cache. Every table it returns has been verified: checksum,
+//! structure, and the id asked for.
 //!
-//! Modules: [`lut`] (a request's canonical key, id and cost; the local build), [`cache`] (the
-//! on-disk table cache that several processes share), [`remote`] (the HTTP client of a glory
-//! server, with retries and timeouts), [`tables`] (the front that picks among them), [`render`]
-//! (the renderer), [`picture`] (picture requests: scene and table from parameters), [`chart`] and
-//! [`cli`].
-//!
-//! ## Getting a table
-//!
-//! [`Tables`] looks in the cache by the table's id (computed locally from the request), then asks
-//! the server if one is configured, else builds the table here (offline mode), and keeps the
-//! result in the cache:
+//! The crate is small on purpose: a renderer or an engine that only wants tables links the file
+//! format, the request layer and the physics it keys requests with, and no plotting, command-line
+//! or image crates. `examples/fetch_table.rs` is a whole program.
 //!
 //! ```
-//! use glory_client::lut::{StrOr, TableSpec};
-//! use glory_client::tables::{Origin, Tables};
-//! use glory_client::TableCache;
+//! use glory_client::{Origin, TableCache, Tables};
+//! use glory_request::{StrOr, TableSpec};
 //!
 //! let dir = std::env::temp_dir().join(format!("glory-doc-{}", std::process::id()));
 //! let tables = Tables::offline().with_cache(TableCache::open(&dir)?);
@@ -46,10 +41,8 @@
 //! lacks, following a long computation's job and retrying while the server is busy:
 //!
 //! ```no_run
-//! use glory_client::remote::{Server, ServerOptions};
-//! use glory_client::tables::{Progress, Tables};
-//! use glory_client::TableCache;
-//! # let spec: glory_client::lut::TableSpec = serde_json::from_str(
+//! use glory_client::{Progress, Server, ServerOptions, TableCache, Tables};
+//! # let spec: glory_request::TableSpec = serde_json::from_str(
 //! #     r#"{"distribution": "gamma:reff_um=10,veff=0.1", "wavelengths_nm": "380:780:41",
 //! #         "angles_deg": "150:180:601", "index": "water"}"#)?;
 //!
@@ -66,15 +59,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 pub mod cache;
-pub mod chart;
-pub mod cli;
-pub mod lut;
-pub mod picture;
-pub mod plot_font;
 pub mod remote;
-pub mod render;
 pub mod tables;
 
-pub use cache::TableCache;
-pub use remote::Server;
-pub use tables::Tables;
+pub use cache::{CacheError, Lookup, TableCache};
+pub use remote::{Event, Fetched, RemoteError, Server, ServerOptions};
+pub use tables::{Obtained, Origin, Progress, Tables, TablesError};

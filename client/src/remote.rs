@@ -285,7 +285,7 @@ impl Server {
         &self.opts
     }
 
-    /// The table of `key` (whose id is `id`, as [`crate::lut::prepare`] computes it): `POST
+    /// The table of `key` (whose id is `id`, as [`glory_request::prepare`] computes it): `POST
     /// /v1/luts` with the key's canonical fields, then, when the server answers `202`, the job
     /// polled at its estimated time left and the table fetched by id.
     pub fn fetch_key(

@@ -1,12 +1,13 @@
 //! Where a table comes from: the one front that the CLI (and any other program) asks for tables.
 //!
-//! [`Tables::get`] takes a [`TableSpec`], computes its id locally ([`crate::lut::prepare`]: the id
+//! [`Tables::get`] takes a [`TableSpec`], computes its id locally ([`glory_request::prepare`]: the id
 //! is the hash of the canonical key, so no server is needed to know it), and then tries, in order:
 //!
 //! 1. the local cache ([`crate::cache`]), when one is configured: a verified entry is returned;
 //!    a corrupt one is removed and reported through the progress callback;
 //! 2. the server ([`crate::remote`]), when one is configured;
-//! 3. otherwise (offline mode) the exact builder in `glory-optics`, on this machine's cores.
+//! 3. otherwise (offline mode, the `build` feature) the exact builder in `glory-optics`, on this
+//!    machine's cores.
 //!
 //! A table from 2 or 3 is stored in the cache. A cache that cannot be written costs only the
 //! reuse: the table is still returned, with a note. A server that fails is an error, not a reason
@@ -14,8 +15,9 @@
 
 use glory_format::{Table, TableId};
 
+use glory_request::{FieldError, TablePlan, TableSpec};
+
 use crate::cache::{Lookup, TableCache};
-use crate::lut::{FieldError, Prepared, TableSpec};
 use crate::remote::{Event, RemoteError, Server};
 
 /// Where tables come from: an optional cache, an optional server, else a local build.
@@ -67,38 +69,32 @@ pub enum Progress {
     Note(String),
 }
 
-/// Why no table could be had.
-#[derive(Debug)]
+/// Why no table could be had. Each displays as one line.
+#[derive(Debug, thiserror::Error)]
 pub enum TablesError {
     /// The request is invalid (before any work).
-    Request(FieldError),
+    #[error(transparent)]
+    Request(#[from] FieldError),
     /// The server failed or refused.
+    #[error(transparent)]
     Remote(Box<RemoteError>),
     /// The local build failed.
-    Build(glory_optics::OpticsError),
+    #[error(transparent)]
+    Build(#[from] glory_optics::OpticsError),
     /// The built table does not encode (a bug).
-    Encode(String),
+    #[error("encoding the table: {0}")]
+    Encode(#[from] glory_format::EncodeError),
     /// A table asked for by id is neither cached nor on a configured server.
+    #[error(
+        "table {0} is not in the cache and no server is configured; a table is built locally \
+         from its parameters, not from its id"
+    )]
     Unavailable(TableId),
+    /// No server is configured and this build of the client cannot build tables (its `build`
+    /// feature is off).
+    #[error("no server is configured, and this client was built without local builds")]
+    NoBuilder,
 }
-
-impl std::fmt::Display for TablesError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TablesError::Request(e) => write!(f, "{e}"),
-            TablesError::Remote(e) => write!(f, "{e}"),
-            TablesError::Build(e) => write!(f, "{e}"),
-            TablesError::Encode(e) => write!(f, "encoding the table: {e}"),
-            TablesError::Unavailable(id) => write!(
-                f,
-                "table {id} is not in the cache and no server is configured; a table is built \
-                 locally from its parameters, not from its id"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for TablesError {}
 
 impl From<RemoteError> for TablesError {
     fn from(e: RemoteError) -> Self {
@@ -140,14 +136,14 @@ impl Tables {
         spec: &TableSpec,
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<Obtained, TablesError> {
-        let prepared = crate::lut::prepare(spec).map_err(TablesError::Request)?;
+        let prepared = glory_request::prepare(spec)?;
         self.get_prepared(&prepared, progress)
     }
 
     /// [`Tables::get`] for a request already prepared.
     pub fn get_prepared(
         &self,
-        p: &Prepared,
+        p: &TablePlan,
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<Obtained, TablesError> {
         if let Some(hit) = self.cached(&p.id, progress) {
@@ -159,16 +155,7 @@ impl Tables {
                 (f.table, f.bytes, Origin::Server)
             }
             None => {
-                let estimated_core_seconds = p.estimate.core_seconds;
-                let table = crate::lut::build(p, &|fraction| {
-                    progress(Progress::Building {
-                        fraction,
-                        estimated_core_seconds,
-                    })
-                })
-                .map_err(TablesError::Build)?;
-                let bytes = glory_format::encode(&table, &glory_format::EncodeOptions::default())
-                    .map_err(|e| TablesError::Encode(e.to_string()))?;
+                let (table, bytes) = build_here(p, progress)?;
                 (table, bytes, Origin::Built)
             }
         };
@@ -232,4 +219,30 @@ impl Tables {
             progress(Progress::Note(format!("{e}; the table is not cached")));
         }
     }
+}
+
+/// Build a table on this machine's cores, with its encoded bytes.
+#[cfg(feature = "build")]
+fn build_here(
+    p: &TablePlan,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Table, Vec<u8>), TablesError> {
+    let estimated_core_seconds = p.estimate.core_seconds;
+    let table = glory_request::build(p, &|fraction| {
+        progress(Progress::Building {
+            fraction,
+            estimated_core_seconds,
+        })
+    })?;
+    let bytes = glory_format::encode(&table, &glory_format::EncodeOptions::default())?;
+    Ok((table, bytes))
+}
+
+/// Without the `build` feature a table comes from the cache or a server only.
+#[cfg(not(feature = "build"))]
+fn build_here(
+    _: &TablePlan,
+    _: &(dyn Fn(Progress) + Sync),
+) -> Result<(Table, Vec<u8>), TablesError> {
+    Err(TablesError::NoBuilder)
 }

@@ -25,7 +25,7 @@ use tokio::sync::{Semaphore, watch};
 
 use crate::AppState;
 use crate::cache::CachedTable;
-use crate::source::{ComputeError, Prepared};
+use crate::source::{ComputeError, CostedKey};
 
 /// Finished job records kept for polling.
 pub const MAX_FINISHED_RECORDS: usize = 10_000;
@@ -104,7 +104,7 @@ pub struct JobView {
 }
 
 impl Job {
-    fn new(prepared: &Prepared) -> Job {
+    fn new(prepared: &CostedKey) -> Job {
         Job {
             id: uuid::Uuid::new_v4().to_string(),
             table_id: prepared.id.clone(),
@@ -284,7 +284,7 @@ impl Jobs {
     pub fn join_or_start(
         &self,
         state: &AppState,
-        prepared: Prepared,
+        prepared: CostedKey,
     ) -> Result<Result<Flight, Arc<CachedTable>>, PoolFull> {
         let mut inner = self.lock();
         if let Some(f) = inner.in_flight.get(&prepared.id) {
@@ -374,7 +374,7 @@ impl Jobs {
 /// caches, then tells the waiters.
 async fn run(
     state: AppState,
-    prepared: Prepared,
+    prepared: CostedKey,
     job: Arc<Job>,
     tx: watch::Sender<Option<Outcome>>,
 ) {

@@ -29,8 +29,6 @@ pub mod problem;
 pub mod routes;
 pub mod source;
 pub mod store;
-#[cfg(feature = "test-source")]
-pub mod synthetic_source;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -46,7 +44,7 @@ pub use config::{Config, LogFormat};
 pub use jobs::Jobs;
 pub use metrics::Metrics;
 pub use problem::Problem;
-pub use source::{ComputeError, FieldError, Prepared, TableSource};
+pub use source::{ComputeError, CostedKey, FieldError, TableSource};
 pub use store::{Store, StoreError};
 
 /// Everything a handler needs; cheap to clone.

@@ -18,7 +18,7 @@ use crate::AppState;
 use crate::cache::CachedTable;
 use crate::jobs::{Failure, Flight};
 use crate::problem::{Problem, kinds};
-use crate::source::Prepared;
+use crate::source::CostedKey;
 
 /// The table file's media type.
 pub const LUT_MEDIA_TYPE: &str = "application/vnd.glory.lut";
@@ -58,20 +58,22 @@ pub async fn create(
             .into_response();
         }
     };
-    let prepared = match state.source().prepare(&value) {
+    let prepared = match glory_request::TableSpec::from_body(&value)
+        .and_then(|spec| state.source().prepare(&spec))
+    {
         Ok(p) => p,
         Err(e) => return Problem::field(&e).instance("/v1/luts").into_response(),
     };
     match obtain(&state, prepared, "/v1/luts").await {
-        Obtained::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false, false),
-        Obtained::Computing(flight) => await_or_accept(&state, flight, json_view).await,
-        Obtained::Refused(p) => p.into_response(),
+        TableState::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false, false),
+        TableState::Computing(flight) => await_or_accept(&state, flight, json_view).await,
+        TableState::Refused(p) => p.into_response(),
     }
 }
 
 /// Where a table stands for a request that needs it: POST /v1/luts and GET /v1/render.png both
 /// go through [`obtain`].
-pub(crate) enum Obtained {
+pub(crate) enum TableState {
     /// In memory or in the store.
     Ready(Arc<CachedTable>),
     /// Being computed (joined, or started by this call).
@@ -83,18 +85,18 @@ pub(crate) enum Obtained {
 /// The table `prepared` names: 1. the memory tier, 2. a computation already running, 3. the
 /// store, then 4. the cost check before any work and 5. one computation on the bounded pool,
 /// shared by every identical request.
-pub(crate) async fn obtain(state: &AppState, prepared: Prepared, instance: &str) -> Obtained {
+pub(crate) async fn obtain(state: &AppState, prepared: CostedKey, instance: &str) -> TableState {
     let id = prepared.id.clone();
     if let Some(entry) = state.cache().get(&id) {
         state.metrics().hit("memory");
-        return Obtained::Ready(entry);
+        return TableState::Ready(entry);
     }
     state.metrics().miss("memory");
     if let Some(flight) = state.jobs().in_flight(&id) {
-        return Obtained::Computing(flight);
+        return TableState::Computing(flight);
     }
     match state.lookup_store(&id).await {
-        Ok(Some(entry)) => return Obtained::Ready(entry),
+        Ok(Some(entry)) => return TableState::Ready(entry),
         Ok(None) => {}
         // The store is down (logged and counted in `lookup_store`): compute locally and serve
         // from memory; `/readyz` says the service is degraded.
@@ -102,14 +104,14 @@ pub(crate) async fn obtain(state: &AppState, prepared: Prepared, instance: &str)
     }
     if let Some(p) = over_budget(state, &prepared) {
         state.metrics().refuse("over_budget");
-        return Obtained::Refused(p.instance(instance));
+        return TableState::Refused(p.instance(instance));
     }
     match state.jobs().join_or_start(state, prepared) {
-        Ok(Ok(flight)) => Obtained::Computing(flight),
-        Ok(Err(entry)) => Obtained::Ready(entry),
+        Ok(Ok(flight)) => TableState::Computing(flight),
+        Ok(Err(entry)) => TableState::Ready(entry),
         Err(full) => {
             state.metrics().refuse("pool_full");
-            Obtained::Refused(
+            TableState::Refused(
                 Problem::new(
                     StatusCode::SERVICE_UNAVAILABLE,
                     kinds::BUSY,
@@ -126,7 +128,7 @@ pub(crate) async fn obtain(state: &AppState, prepared: Prepared, instance: &str)
     }
 }
 
-fn over_budget(state: &AppState, p: &Prepared) -> Option<Problem> {
+fn over_budget(state: &AppState, p: &CostedKey) -> Option<Problem> {
     let c = state.config();
     let refuse = |estimate: f64, limit: f64, unit: &str| {
         let mut pr = Problem::new(

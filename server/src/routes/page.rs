@@ -1,7 +1,7 @@
 //! `GET /`: a small page to set a picture's parameters with sliders and see it, from
 //! `GET /v1/render.png` (`server/assets/index.html`, plain HTML and JavaScript, no build step).
 //!
-//! The preset list is filled in from [`glory_client::picture::PRESETS`] when the page is first
+//! The preset list is filled in from [`glory_render::presets::PRESETS`] when the page is first
 //! served, so a new preset shows up without editing the page.
 
 use std::sync::LazyLock;
@@ -13,7 +13,7 @@ use axum::response::IntoResponse;
 pub const INDEX_HTML: &str = include_str!("../../assets/index.html");
 
 static PAGE: LazyLock<String> = LazyLock::new(|| {
-    let options: String = glory_client::picture::PRESETS
+    let options: String = glory_render::presets::PRESETS
         .iter()
         .map(|p| {
             format!(
@@ -49,7 +49,7 @@ pub async fn get() -> impl IntoResponse {
 mod tests {
     #[test]
     fn every_preset_is_offered() {
-        for p in glory_client::picture::PRESETS {
+        for p in glory_render::presets::PRESETS {
             assert!(super::PAGE.contains(&format!("<option value=\"{}\"", p.name)));
         }
         assert!(!super::PAGE.contains("<!--PRESETS-->"));

@@ -23,17 +23,14 @@ use axum::extract::{Query, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
-use glory_client::lut::{StrOr, TableSpec};
-use glory_client::picture::{self, PicturePlan, PictureSpec};
-use serde::Serialize;
-use serde_json::{Value, json};
+use glory_render::picture::{self, PicturePlan, PictureSpec};
+use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use crate::AppState;
 use crate::cache::{CachedPicture, CachedTable};
 use crate::problem::{PROBLEM_JSON, Problem, kinds};
-use crate::routes::luts::{self, IMMUTABLE, Obtained};
-use crate::source::FieldError;
+use crate::routes::luts::{self, IMMUTABLE, TableState};
 
 /// The route's path, the `instance` of its problems.
 const PATH: &str = "/v1/render.png";
@@ -65,7 +62,7 @@ pub async fn get(
     };
     let plan = match picture::plan(&spec) {
         Ok(p) => p,
-        Err(e) => return refuse(Problem::field(&field_error(e))),
+        Err(e) => return refuse(Problem::field(&e)),
     };
     let (w, h) = (plan.scene.camera.width, plan.scene.camera.height);
     let limit = state.config().render_max_pixels;
@@ -76,7 +73,7 @@ pub async fn get(
     // Every table the scene needs (two for a fog of two regions), prepared as a POST would be.
     let mut prepared = Vec::new();
     for t in plan.tables() {
-        match state.source().prepare(&table_body(t)) {
+        match state.source().prepare(t) {
             Ok(p) => prepared.push(p),
             Err(mut e) => {
                 // The angle grid is derived from the field of view.
@@ -106,9 +103,9 @@ pub async fn get(
     let mut entries = Vec::new();
     for p in prepared {
         let entry = match luts::obtain(&state, p, PATH).await {
-            Obtained::Ready(entry) => entry,
-            Obtained::Refused(p) => return refuse(p),
-            Obtained::Computing(flight) => {
+            TableState::Ready(entry) => entry,
+            TableState::Refused(p) => return refuse(p),
+            TableState::Computing(flight) => {
                 if flight.job.estimated_seconds > state.config().inline_seconds {
                     m.render_outcome("computing");
                     return computing_response(&flight.job);
@@ -192,48 +189,6 @@ pub fn picture_key(table_id: &str, canonical_query: &str) -> String {
     h.update("\n");
     h.update(canonical_query);
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// The POST /v1/luts body of a picture's table, so that it goes through the same
-/// [`crate::TableSource::prepare`] (and gets the same id) as a POST would.
-fn table_body(t: &TableSpec) -> Value {
-    fn v<T: Serialize>(x: &StrOr<T>) -> Value {
-        match x {
-            StrOr::Str(s) => Value::String(s.clone()),
-            StrOr::Value(v) => serde_json::to_value(v).unwrap_or(Value::Null),
-        }
-    }
-    let mut body = json!({
-        "distribution": v(&t.distribution),
-        "wavelengths_nm": v(&t.wavelengths_nm),
-        "angles_deg": v(&t.angles_deg),
-        "index": v(&t.index),
-    });
-    let obj = body.as_object_mut().expect("an object");
-    for (k, x) in [
-        ("temperature_c", t.temperature_c),
-        ("medium_index", t.medium_index),
-        ("tolerance", t.tolerance),
-    ] {
-        if let Some(x) = x {
-            obj.insert(k.into(), json!(x));
-        }
-    }
-    if let Some(p) = t.precision {
-        obj.insert(
-            "precision".into(),
-            serde_json::to_value(p).unwrap_or(Value::Null),
-        );
-    }
-    body
-}
-
-fn field_error(e: glory_client::lut::FieldError) -> FieldError {
-    FieldError {
-        pointer: e.pointer,
-        message: e.message,
-        allowed: e.allowed,
-    }
 }
 
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
@@ -369,17 +324,26 @@ mod tests {
     }
 
     #[test]
-    fn a_picture_table_becomes_a_post_body() {
+    fn a_picture_table_has_the_id_of_the_same_table_posted() {
+        use crate::source::TableSource;
         let plan = picture::plan(&PictureSpec::default()).unwrap();
-        let body = table_body(&plan.table);
-        assert_eq!(body["distribution"], "gamma:reff_um=10,veff=0.01");
-        assert_eq!(body["index"], "water");
-        assert!(body["angles_deg"].as_array().unwrap().len() > 10);
-        let glory_client::lut::StrOr::Value(wl) = &plan.table.wavelengths_nm else {
+        let glory_request::StrOr::Value(wl) = &plan.table.wavelengths_nm else {
             panic!("a picture's wavelengths are a list")
         };
-        assert_eq!(body["wavelengths_nm"].as_array().unwrap().len(), wl.len());
-        // The real source accepts it.
-        crate::lut_source::LutSource::spec(&body).unwrap();
+        let glory_request::StrOr::Value(angles) = &plan.table.angles_deg else {
+            panic!("a picture's angles are a list")
+        };
+        let body = json!({
+            "distribution": "gamma:reff_um=10,veff=0.01",
+            "wavelengths_nm": wl,
+            "angles_deg": angles,
+            "index": "water",
+            "tolerance": plan.table.tolerance,
+        });
+        let source = crate::lut_source::LutSource;
+        let posted = source
+            .prepare(&glory_request::TableSpec::from_body(&body).unwrap())
+            .unwrap();
+        assert_eq!(source.prepare(&plan.table).unwrap().id, posted.id);
     }
 }

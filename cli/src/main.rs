@@ -1,0 +1,4 @@
+//! The `glory` command-line tool; see `glory --help`.
+fn main() -> std::process::ExitCode {
+    glory_cli::cli::main()
+}

@@ -1,4 +1,0 @@
-//! The `glory` command-line tool; see `glory --help`.
-fn main() -> std::process::ExitCode {
-    glory_client::cli::main()
-}

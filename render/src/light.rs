@@ -1,0 +1,498 @@
+//! Light: the radiance reaching the eye along one view ray, per wavelength, relative to the white
+//! (the sun's irradiance at the fog's top, so that a perfect white diffuser facing the sun has 1).
+//!
+//! ## Single scattering (exact for the model)
+//! The eye is at distance `h` from the fog's plane top along its upward normal `n̂` (`n̂ = ẑ` for a
+//! flat top; a tilted top just turns the slab); a view ray `v̂` going in at `μ_v = −v̂·n̂` enters the fog
+//! after `t₀ = h/μ_v` and stays in it for `L = D/μ_v`. A point `s` metres into the fog is `s μ_v`
+//! below the top, so the sunlight reaching it has crossed `s μ_v/μ_s` of fog (`μ_s = ŝ·n̂`, the sine
+//! of the sun's elevation above the top): the optical path in and out is `β s k` with
+//! `k = 1 + μ_v/μ_s`. In parallel
+//! sunlight the scattering angle θ between `ŝ` and `−v̂` is the same at every point of the ray, so
+//! P11(λ, θ) is looked up once per ray and the Beer–Lambert integral has a closed form
+//! (the single-scattering reflection of a homogeneous slab, as in Chandrasekhar 1960, *Radiative
+//! Transfer*, ch. I; section not checked here):
+//!
+//! `π L₁(λ)/E(λ) = ϖ P̄(λ, γ)/4 · β ∫₀ᴸ exp(−β k s) (1 − f(s)) ds`
+//!
+//! `= ϖ P̄/4 · [(1 − exp(−β L k))/k − β ∫ f(s) exp(−β k s) ds]`,
+//!
+//! with P̄ the disk-blurred phase function (`disk.rs`) and `f(s)` the fraction of the sun hidden by
+//! the observer's silhouette (`shadow.rs`), integrated numerically only on rays that pass near the
+//! shadow ([`SHADOW_STEPS`] midpoints over the first 12 optical depths of the path).
+//!
+//! ## Multiple scattering (approximate)
+//! The orders above the first are a Lambertian term from the two-stream reflectance of a
+//! non-absorbing slab of optical depth `τ = β D` and asymmetry g, `R = (1−g)τ / (2 + (1−g)τ)`
+//! (Bohren 1987, "Multiple scattering of light and some of its observable consequences",
+//! Am. J. Phys. 55, 524; equation number not checked here; → 1 for a half-space), less that reflectance's own first order,
+//! `R₁ = (1−g)/2 · (1 − e^(−τ))`, and times ϖ: `π L_ms/E = μ_s ϖ max(R − R₁, 0)`. It is the same in
+//! every direction and is not shadowed, so the cloud is bright outside the rings, the shadow is
+//! filled in, and the rings' contrast falls as the fog deepens (R grows towards 1 while L₁ saturates).
+//! What it leaves out: the angular shape of the diffuse light, the glory of second order, the
+//! dependence on μ_s of R, and the light scattered by the air between the eye and the fog.
+//!
+//! ## The air
+//! The sun is reddened on its way down (`scene.rs`, [`sun_at_fog`]). Above the horizon the sky is a
+//! placeholder: optically thin Rayleigh single scattering of the sunlight, `E P_R(θ)/(4π) (1 −
+//! e^(−τ_R m_v))` with `m_v` the Kasten–Young air mass of the view direction.
+
+use glory_optics::solar::SolarSpectrum;
+
+use super::RenderError;
+use super::disk::BlurredPhase;
+use super::droplets::Droplets;
+use super::scene::{Density, MultipleScattering, Scene, SunSpectrum, Vec3};
+use super::shadow::Shadow;
+
+/// Midpoints along the shadowed part of a ray.
+pub const SHADOW_STEPS: usize = 128;
+/// Optical depths of the path searched for the shadow.
+const SHADOW_OPTICAL_DEPTH: f64 = 12.0;
+/// Koschmieder's constant ln(1/0.02).
+pub const KOSCHMIEDER: f64 = 3.912;
+
+/// Kasten & Young (1989) relative optical air mass at elevation `e` degrees (valid to the horizon).
+pub fn air_mass(elevation_deg: f64) -> f64 {
+    let e = elevation_deg.max(0.0);
+    1.0 / (e.to_radians().sin() + 0.50572 * (e + 6.07995).powf(-1.6364))
+}
+
+/// Rayleigh optical depth above `altitude_m` at `wavelength_nm` (Bodhaine et al. 1999 at sea level,
+/// scaled by the molecular scale height).
+fn rayleigh_depth(wavelength_nm: f64, altitude_m: f64) -> Result<f64, RenderError> {
+    let atm = glory_optics::rayleigh::MolecularAtmosphere::default();
+    let tau0 = atm.vertical_optical_depth(wavelength_nm)?;
+    Ok(tau0 * (-altitude_m / 1000.0 / glory_optics::rayleigh::MOLECULAR_SCALE_HEIGHT_KM).exp())
+}
+
+/// The sun's spectral irradiance at the fog's top, W m⁻² nm⁻¹ (arbitrary units for a flat sun):
+/// above the atmosphere times `exp(−m (τ_R + τ_A))`.
+pub fn sun_at_fog(scene: &Scene, wavelengths_nm: &[f64]) -> Result<Vec<f64>, RenderError> {
+    let top = match &scene.sun.spectrum {
+        SunSpectrum::Solar(s) => s.sample(wavelengths_nm)?,
+        SunSpectrum::Flat => vec![1.0; wavelengths_nm.len()],
+    };
+    let a = &scene.atmosphere;
+    if !a.enabled {
+        return Ok(top);
+    }
+    let m = air_mass(scene.sun.elevation_deg);
+    let z = scene.observer.altitude_m;
+    let tau_a = aerosol_depth(&a.aerosols, wavelengths_nm, z / 1000.0)?;
+    wavelengths_nm
+        .iter()
+        .zip(top)
+        .zip(tau_a)
+        .map(|((&l, e), tau_a)| Ok(e * (-m * (rayleigh_depth(l, z)? + tau_a)).exp()))
+        .collect()
+}
+
+/// The aerosol optical depth above `altitude_km` (optics' `aerosol::optical_depth_above`), with
+/// each species' mean extinction at each wavelength computed once per process: the Mie averages
+/// cost ~10 ms, a picture from cached tables ~150 ms.
+fn aerosol_depth(
+    layers: &[glory_optics::aerosol::AerosolLayer],
+    wavelengths_nm: &[f64],
+    altitude_km: f64,
+) -> Result<Vec<f64>, RenderError> {
+    use glory_optics::aerosol::{EXTINCTION_NODES, mean_extinction_um2, optical_depth_above_with};
+    use glory_optics::species::Species;
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static MEMO: OnceLock<Mutex<HashMap<(Species, u64), f64>>> = OnceLock::new();
+    let memo = MEMO.get_or_init(Default::default);
+    let known = |s: Species, l: f64| memo.lock().ok()?.get(&(s, l.to_bits())).copied();
+    Ok(optical_depth_above_with(
+        layers,
+        wavelengths_nm,
+        altitude_km,
+        |s, l| match known(s, l) {
+            Some(c) => Ok(c),
+            None => {
+                let c = mean_extinction_um2(s, &[l], EXTINCTION_NODES)?[0];
+                if let Ok(mut m) = memo.lock() {
+                    m.insert((s, l.to_bits()), c);
+                }
+                Ok(c)
+            }
+        },
+    )?)
+}
+
+/// What one view ray meets.
+#[derive(Debug, Clone, Copy)]
+pub enum Ray {
+    /// Goes up: the sky. `cos_theta` = (−ŝ)·(−v̂) = ŝ·v̂, the cosine of the scattering angle of
+    /// sunlight (travelling along −ŝ) into the ray towards the eye (along −v̂).
+    Sky { cos_theta: f64, elevation_deg: f64 },
+    /// Goes down into the fog.
+    Fog {
+        /// γ = 180° − θ, degrees: the angle between v̂ and the antisolar direction.
+        gamma_deg: f64,
+        /// k = 1 + μ_v/μ_s.
+        k: f64,
+        /// Distance to the fog's top, m.
+        t0: f64,
+        /// Path length inside the fog, m (may be infinite).
+        length: f64,
+    },
+}
+
+/// The per-wavelength constants of a scene and the geometry of its rays.
+#[derive(Debug, Clone)]
+pub struct Light {
+    /// Wavelengths, nm.
+    pub wavelengths_nm: Vec<f64>,
+    /// Sun at the fog's top, W m⁻² nm⁻¹ (the white).
+    pub sun_at_fog: Vec<f64>,
+    /// β_ext per wavelength, m⁻¹.
+    pub beta: Vec<f64>,
+    /// ϖ/4 per wavelength: π L₁/E = (ϖ/4) P̄ G.
+    pub amp: Vec<f64>,
+    /// π L_ms/E per wavelength.
+    pub multiple: Vec<f64>,
+    /// Rayleigh optical depth above the eye per wavelength, and the depolarisation ρ.
+    sky_tau: Vec<f64>,
+    sky_rho: Vec<f64>,
+    /// The disk-blurred phase function.
+    pub phase: BlurredPhase,
+    /// The shadow caster, if any.
+    pub shadow: Option<Shadow>,
+    sun: Vec3,
+    normal: Vec3,
+    mu_s: f64,
+    h: f64,
+    depth: f64,
+    beta_min: f64,
+}
+
+fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Light {
+    /// Everything that does not depend on the pixel.
+    pub fn new(scene: &Scene, d: &Droplets) -> Result<Self, RenderError> {
+        Self::with_density(scene, d, scene.fog.density)
+    }
+
+    /// As [`Light::new`] with the fog's `density` given (the second region's).
+    pub fn with_density(
+        scene: &Scene,
+        d: &Droplets,
+        density: Density,
+    ) -> Result<Self, RenderError> {
+        scene.validate()?;
+        d.validate()?;
+        let w = &d.wavelengths_nm;
+        let sun_at_fog = sun_at_fog(scene, w)?;
+        // β_ext = N ⟨C_ext⟩: N cm⁻³ × C µm² = N·1e6 m⁻³ × C·1e-12 m².
+        let n_cm3 = match density {
+            Density::NumberPerCm3(n) => n,
+            Density::VisibilityM(v) => {
+                let c550 = interp(w, &d.cext_um2, 550.0);
+                KOSCHMIEDER / v / (c550 * 1e-6)
+            }
+        };
+        let beta: Vec<f64> = d.cext_um2.iter().map(|c| n_cm3 * c * 1e-6).collect();
+        let amp: Vec<f64> = d.ssa.iter().map(|s| s / 4.0).collect();
+        let normal = scene.fog_normal();
+        let mu_s = dot(scene.sun_direction(), normal);
+        let depth = scene.fog.depth_m;
+        let multiple = (0..w.len())
+            .map(|i| match scene.multiple_scattering {
+                MultipleScattering::Off => 0.0,
+                MultipleScattering::TwoStream => {
+                    let b = (1.0 - d.g[i]) / 2.0;
+                    let tau = beta[i] * depth;
+                    let (r, r1) = if tau.is_finite() {
+                        (
+                            2.0 * b * tau / (2.0 + 2.0 * b * tau),
+                            b * (1.0 - (-tau).exp()),
+                        )
+                    } else {
+                        (1.0, b)
+                    };
+                    mu_s * d.ssa[i] * (r - r1).max(0.0)
+                }
+            })
+            .collect();
+        let z = scene.observer.altitude_m;
+        let sky_tau = w
+            .iter()
+            .map(|&l| rayleigh_depth(l, z))
+            .collect::<Result<Vec<_>, _>>()?;
+        let sky_rho = w
+            .iter()
+            .map(|&l| {
+                glory_optics::rayleigh::depolarisation_ratio(
+                    l,
+                    glory_optics::rayleigh::CO2_DEFAULT_PPM,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let step = 0.02;
+        let phase = BlurredPhase::new(
+            d,
+            scene.sun.angular_diameter_deg,
+            scene.max_gamma_deg() + 2.0 * step,
+            step,
+        )?;
+        let parts: Vec<_> = scene
+            .observer
+            .silhouette
+            .iter()
+            .chain(&scene.observer.more_silhouettes)
+            .copied()
+            .collect();
+        let shadow = (!parts.is_empty()).then(|| {
+            Shadow::of_parts(
+                &parts,
+                scene.sun_direction(),
+                scene.sun.angular_diameter_deg,
+            )
+        });
+        let beta_min = beta.iter().cloned().fold(f64::INFINITY, f64::min);
+        Ok(Self {
+            wavelengths_nm: w.clone(),
+            sun_at_fog,
+            beta,
+            amp,
+            multiple,
+            sky_tau,
+            sky_rho,
+            phase,
+            shadow,
+            sun: scene.sun_direction(),
+            normal,
+            mu_s,
+            h: scene.fog.top_below_eye_m * normal[2],
+            depth,
+            beta_min,
+        })
+    }
+
+    /// Classify a unit view ray.
+    pub fn ray(&self, v: Vec3) -> Ray {
+        let cos_sv = dot(self.sun, v);
+        let mu_v = -dot(v, self.normal);
+        if mu_v <= 1e-9 {
+            return Ray::Sky {
+                cos_theta: cos_sv,
+                elevation_deg: v[2].clamp(-1.0, 1.0).asin().to_degrees(),
+            };
+        }
+        Ray::Fog {
+            gamma_deg: (-cos_sv).clamp(-1.0, 1.0).acos().to_degrees(),
+            k: 1.0 + mu_v / self.mu_s,
+            t0: self.h / mu_v,
+            length: self.depth / mu_v,
+        }
+    }
+
+    /// Whether a fog ray's radiance is the same spectrum shape at every pixel of its γ: the slab is
+    /// optically deep along it (the transmitted part below 1e-9) and no shadow reaches it.
+    pub fn is_simple(&self, v: Vec3, r: &Ray) -> bool {
+        match *r {
+            Ray::Sky { .. } => false,
+            Ray::Fog {
+                k,
+                length,
+                t0,
+                gamma_deg,
+            } => (-self.beta_min * length * k).exp() < 1e-9 && !self.may_shadow(v, t0, gamma_deg),
+        }
+    }
+
+    /// A conservative test: can the silhouette's shadow reach this ray inside the fog?
+    fn may_shadow(&self, _v: Vec3, t0: f64, gamma_deg: f64) -> bool {
+        let Some(sh) = &self.shadow else {
+            return false;
+        };
+        let sin_g = gamma_deg.to_radians().sin();
+        let rho = sh.rho();
+        // Transverse distance from the axis ≈ t sin γ, the shadow's reach ≈ R + t ρ.
+        !(sin_g > 1.02 * rho && t0 * (sin_g - 1.02 * rho) > 1.05 * sh.reach_m())
+    }
+
+    /// π L/E per wavelength for the ray `v` into `out` (the general path: any slab, any shadow).
+    pub fn spectrum(&self, v: Vec3, out: &mut [f64]) {
+        match self.ray(v) {
+            Ray::Sky {
+                cos_theta,
+                elevation_deg,
+            } => {
+                let m = air_mass(elevation_deg);
+                for (i, o) in out.iter_mut().enumerate() {
+                    let p = glory_optics::rayleigh::phase_function(
+                        cos_theta.clamp(-1.0, 1.0),
+                        self.sky_rho[i],
+                    )
+                    .unwrap_or(1.0);
+                    // π L/E = π P/(4π) (1 − e^(−τ m)).
+                    *o = p / 4.0 * (1.0 - (-self.sky_tau[i] * m).exp());
+                }
+            }
+            Ray::Fog {
+                gamma_deg,
+                k,
+                t0,
+                length,
+            } => {
+                let (kk, w) = self.phase.locate(gamma_deg);
+                let n = self.phase.n;
+                // The shadow's f(s) at midpoints, wavelength-independent.
+                let mut fs = [0.0f64; SHADOW_STEPS];
+                let s_end = (SHADOW_OPTICAL_DEPTH / (self.beta_min * k)).min(length);
+                let ds = s_end / SHADOW_STEPS as f64;
+                let shadowed = match &self.shadow {
+                    Some(sh) if self.may_shadow(v, t0, gamma_deg) => {
+                        let mut any = false;
+                        for (j, f) in fs.iter_mut().enumerate() {
+                            let t = t0 + (j as f64 + 0.5) * ds;
+                            *f = sh.blocked_fraction([v[0] * t, v[1] * t, v[2] * t]);
+                            any |= *f > 0.0;
+                        }
+                        any
+                    }
+                    _ => false,
+                };
+                for (i, o) in out.iter_mut().enumerate() {
+                    let row = &self.phase.values[i * n..(i + 1) * n];
+                    let p = row[kk] + w * (row[kk + 1] - row[kk]);
+                    let b = self.beta[i];
+                    let mut g = if length.is_finite() {
+                        -(-b * length * k).exp_m1() / k
+                    } else {
+                        1.0 / k
+                    };
+                    if shadowed {
+                        let mut acc = 0.0;
+                        for (j, f) in fs.iter().enumerate() {
+                            if *f > 0.0 {
+                                acc += f * (-b * k * (j as f64 + 0.5) * ds).exp();
+                            }
+                        }
+                        g -= b * acc * ds;
+                    }
+                    *o = self.amp[i] * p * g.max(0.0) + self.multiple[i];
+                }
+            }
+        }
+    }
+}
+
+/// Linear interpolation of `y(x)` at `x0`, clamped at the ends.
+fn interp(x: &[f64], y: &[f64], x0: f64) -> f64 {
+    let n = x.len();
+    if x0 <= x[0] {
+        return y[0];
+    }
+    if x0 >= x[n - 1] {
+        return y[n - 1];
+    }
+    let k = x.partition_point(|&v| v <= x0).clamp(1, n - 1);
+    let w = (x0 - x[k - 1]) / (x[k] - x[k - 1]);
+    y[k - 1] + w * (y[k] - y[k - 1])
+}
+
+/// The sun's spectrum choice of the seed paper, for the CLI.
+pub fn paper_blackbody() -> SunSpectrum {
+    SunSpectrum::Solar(SolarSpectrum::paper_blackbody())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn air_mass_is_one_overhead_and_37_9_at_the_horizon() {
+        assert!((air_mass(90.0) - 1.0).abs() < 1e-3);
+        assert!((air_mass(0.0) - 37.92).abs() < 0.05, "{}", air_mass(0.0));
+    }
+
+    #[test]
+    fn a_tilted_top_is_entered_on_its_plane_and_one_facing_away_from_the_sun_is_refused() {
+        let mut s = crate::presets::fog();
+        s.fog.tilt_deg = 12.0;
+        s.fog.tilt_azimuth_deg = 30.0;
+        let a: Vec<f64> = (0..=300).map(|k| 150.0 + 0.1 * k as f64).collect();
+        let d = Droplets::constant(&[450.0, 650.0], &a, 1.0, 300.0, 0.85);
+        let l = Light::new(&s, &d).unwrap();
+        let n = s.fog_normal();
+        for v in [
+            super::super::scene::direction(-20.0, 270.0),
+            super::super::scene::direction(-5.0, 200.0),
+            super::super::scene::direction(-60.0, 10.0),
+        ] {
+            let Ray::Fog { t0, k, .. } = l.ray(v) else {
+                panic!("{v:?} misses the fog");
+            };
+            // On the plane through (0, 0, −h) with normal n̂.
+            let p = [v[0] * t0, v[1] * t0, v[2] * t0 + s.fog.top_below_eye_m];
+            assert!(dot(p, n).abs() < 1e-9, "{p:?}");
+            let (mu_v, mu_s) = (-dot(v, n), dot(s.sun_direction(), n));
+            assert!((k - (1.0 + mu_v / mu_s)).abs() < 1e-12);
+        }
+        // A ray just below the horizon, along the tilt, misses a top that falls away from it.
+        assert!(matches!(
+            l.ray(super::super::scene::direction(-2.0, 30.0)),
+            Ray::Sky { .. }
+        ));
+        s.fog.tilt_deg = 30.0;
+        // Falling away to the west, steeper than the sun (15° high in the east) is above it.
+        s.fog.tilt_azimuth_deg = 270.0;
+        assert!(s.validate().is_err());
+    }
+
+    #[test]
+    fn the_low_sun_is_redder_at_the_fog_than_above_the_air() {
+        let s = crate::presets::fog();
+        let w = [450.0, 650.0];
+        let e = sun_at_fog(&s, &w).unwrap();
+        let top = glory_optics::solar::SolarSpectrum::AstmG173Etr
+            .sample(&w)
+            .unwrap();
+        assert!(e[0] / top[0] < e[1] / top[1]);
+        assert!(e[1] < top[1]);
+    }
+
+    #[test]
+    fn the_aerosol_layers_dim_the_sun_more_when_lower_and_thicker() {
+        use glory_optics::aerosol::AerosolLayer;
+        use glory_optics::species::Species;
+        let w = [450.0, 550.0, 650.0];
+        let mut clean = crate::presets::fog();
+        clean.atmosphere.aerosols.clear();
+        let mut hazy = crate::presets::fog();
+        hazy.atmosphere.aerosols = vec![AerosolLayer {
+            species: Species::Sulfate,
+            optical_depth_550: 0.5,
+        }];
+        let (c, h) = (
+            sun_at_fog(&clean, &w).unwrap(),
+            sun_at_fog(&hazy, &w).unwrap(),
+        );
+        // Extra attenuation exp(−m τ_A): sulfate's is larger in the blue (its Ångström α ≈ 1).
+        let extra: Vec<f64> = c.iter().zip(&h).map(|(c, h)| -(h / c).ln()).collect();
+        assert!(extra[0] > extra[1] && extra[1] > extra[2], "{extra:?}");
+        // At 550 nm it is the air mass times the layer's depth above the observer.
+        let m = air_mass(hazy.sun.elevation_deg);
+        let f = glory_optics::aerosol::column_fraction_above(Species::Sulfate, 1.5).unwrap();
+        assert!(
+            (extra[1] - m * 0.5 * f).abs() < 1e-9,
+            "{} vs {}",
+            extra[1],
+            m * 0.5 * f
+        );
+        // A higher observer has less aerosol above.
+        let mut high = hazy.clone();
+        high.observer.altitude_m = 4000.0;
+        let hi = sun_at_fog(&high, &w).unwrap();
+        assert!(hi[1] > h[1]);
+        let mut bad = hazy.clone();
+        bad.atmosphere.aerosols[0].optical_depth_550 = f64::NAN;
+        assert!(sun_at_fog(&bad, &w).is_err());
+    }
+}

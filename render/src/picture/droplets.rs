@@ -1,0 +1,228 @@
+//! The droplets of a picture request and the tables they need, each sized to the scene: the angle
+//! range and step from the field of view, the pixel pitch, the sun's disk and the finest ring
+//! period; the wavelengths and the radius tolerance from the colour target, unless the request
+//! gives them.
+
+use glory_request::{FieldError, StrOr, TableSpec};
+
+use super::{DEFAULT_TOLERANCE, PictureSpec, err};
+use crate::Scene;
+use crate::presets::Preset;
+
+/// The tables a planned picture needs, with the values they were resolved to.
+pub(super) struct PictureTables {
+    pub table: TableSpec,
+    pub second_table: Option<TableSpec>,
+    pub distribution: String,
+    pub second_distribution: Option<String>,
+    pub wavelengths_nm: Vec<f64>,
+    pub tolerance: f64,
+}
+
+/// The droplet tables of a checked scene.
+pub(super) fn tables(
+    spec: &PictureSpec,
+    preset: &Preset,
+    scene: &Scene,
+) -> Result<PictureTables, FieldError> {
+    let distribution = spec
+        .distribution
+        .clone()
+        .unwrap_or_else(|| preset.distribution.to_owned());
+    if distribution.starts_with('@') {
+        return Err(err(
+            "/distribution",
+            "a picture's distribution is written out, not read from a file".into(),
+            "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
+        ));
+    }
+    let second_distribution = match (&scene.fog.second, &spec.second_distribution) {
+        (None, Some(_)) => {
+            return Err(err(
+                "/second_distribution",
+                format!("preset {} has one region", preset.name),
+                "only for presets with two regions (aircraft)",
+            ));
+        }
+        (None, None) => None,
+        (Some(_), given) => {
+            let d = given
+                .clone()
+                .or_else(|| preset.second_distribution.map(str::to_owned))
+                .unwrap_or_else(|| distribution.clone());
+            if d.starts_with('@') {
+                return Err(err(
+                    "/second_distribution",
+                    "a picture's distribution is written out, not read from a file".into(),
+                    "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
+                ));
+            }
+            Some(d)
+        }
+    };
+    // The table is sized to the scene (angles always; wavelengths and tolerance unless given).
+    // The largest droplet of either region sets the finest ring period.
+    let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE);
+    let mut r_max_um = largest_radius_um(&distribution, "/distribution", tol)?;
+    if let Some(d) = &second_distribution {
+        r_max_um = r_max_um.max(largest_radius_um(d, "/second_distribution", tol)?);
+    }
+    let sizing = scene_sized(scene, DEFAULT_DELTA_E_TARGET, r_max_um);
+    let wavelengths_nm = match spec.wavelengths_nm.as_deref() {
+        None => sizing.wavelengths_nm.clone(),
+        Some(wl_str) => {
+            let wavelengths_nm = glory_format::Grid::parse(wl_str)
+                .map(|g| g.expand())
+                .map_err(|e| {
+                    err(
+                        "/wavelengths_nm",
+                        e.to_string(),
+                        "START:STOP:COUNT or A,B,C, nm",
+                    )
+                })?;
+            if wavelengths_nm.iter().any(|l| !(380.0..=780.0).contains(l)) {
+                return Err(err(
+                    "/wavelengths_nm",
+                    format!("{wl_str:?} leaves the visible"),
+                    "wavelengths within 380 to 780 nm",
+                ));
+            }
+            wavelengths_nm
+        }
+    };
+    let tolerance = spec.tolerance.unwrap_or(sizing.tolerance);
+    let table = TableSpec {
+        distribution: StrOr::Str(distribution.clone()),
+        wavelengths_nm: StrOr::Value(wavelengths_nm.clone()),
+        angles_deg: StrOr::Value(sizing.angles_deg.clone()),
+        index: StrOr::Str("water".into()),
+        temperature_c: None,
+        medium_index: None,
+        tolerance: Some(tolerance),
+        precision: None,
+    };
+    let second_table = second_distribution.as_ref().map(|d| TableSpec {
+        distribution: StrOr::Str(d.clone()),
+        ..table.clone()
+    });
+    Ok(PictureTables {
+        table,
+        second_table,
+        distribution,
+        second_distribution,
+        wavelengths_nm,
+        tolerance,
+    })
+}
+
+/// The largest radius of a distribution written as a string, µm (its truncation with the tails the
+/// tolerance allows); errors point at `pointer`.
+fn largest_radius_um(distribution: &str, pointer: &str, tolerance: f64) -> Result<f64, FieldError> {
+    let d = glory_request::parse_distribution(distribution, tolerance * glory_request::TAIL_SHARE)
+        .map_err(|e| FieldError {
+            pointer: pointer.into(),
+            ..e
+        })?;
+    Ok(glory_request::truncated(&d)
+        .map_err(|e| {
+            err(
+                pointer,
+                e.to_string(),
+                "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
+            )
+        })?
+        .range()
+        .1)
+}
+
+/// The angle grid of the full table a scene needs: θ from 180° − (γ_max + the sun's radius + 0.1°)
+/// to 180° at a step of at most 0.05° (the glory's fine structure for any droplet, PHYSICS.md §4).
+pub fn angles_for(scene: &Scene) -> Vec<f64> {
+    angle_grid(scene, 0.05)
+}
+
+/// The lowest θ a scene sees, with the sun's disk and a 0.1° margin.
+fn lowest_angle(scene: &Scene) -> f64 {
+    (180.0 - scene.max_gamma_deg() - scene.sun.angular_diameter_deg / 2.0 - 0.1).max(0.0)
+}
+
+/// A uniform grid from the scene's lowest angle to 180° at a step of at most `step_deg`.
+fn angle_grid(scene: &Scene, step_deg: f64) -> Vec<f64> {
+    let lo = lowest_angle(scene);
+    let n = ((180.0 - lo) / step_deg).ceil().max(1.0) as usize;
+    (0..=n)
+        .map(|k| 180.0 - (n - k) as f64 * (180.0 - lo) / n as f64)
+        .collect()
+}
+
+/// Default colour accuracy of a picture against one from the full table: mean CIEDE2000 over
+/// pixels (1 is about a just-noticeable difference side by side).
+pub const DEFAULT_DELTA_E_TARGET: f64 = 1.0;
+
+/// The smallest table that renders a scene within a colour target: see [`scene_sized`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableSizing {
+    /// Angle grid, degrees, uniform, up to 180°.
+    pub angles_deg: Vec<f64>,
+    /// Its step, degrees.
+    pub angle_step_deg: f64,
+    /// Wavelengths, nm.
+    pub wavelengths_nm: Vec<f64>,
+    /// Relative tolerance of the radius quadrature.
+    pub tolerance: f64,
+}
+
+impl TableSizing {
+    /// One line: `step=0.0625 wavelengths=21 tolerance=0.03`.
+    pub fn describe(&self) -> String {
+        format!(
+            "step={:.4} angles={} wavelengths={} tolerance={}",
+            self.angle_step_deg,
+            self.angles_deg.len(),
+            self.wavelengths_nm.len(),
+            self.tolerance
+        )
+    }
+}
+
+/// Size a scene's table to what its picture can show, within `delta_e_target` (mean CIEDE2000 over
+/// pixels against the picture from the full table of [`angles_for`], 41 wavelengths, tolerance
+/// 1e-2). `r_max_um` is the largest droplet of the distribution.
+///
+/// * Angles: the scene's range ([`angles_for`]'s lower end, which has the sun's radius in it), at a
+///   step no finer than the pixels resolve and no coarser than either a quarter of the sun's disk
+///   (the renderer averages P11 over it) or an eighth of the finest ring period,
+///   λ_min/(2 r_max) (PHYSICS.md §3: the period is ≈ λ/(2r)): `step = min(fov/width,
+///   D_sun/4, P_min/8)`, within 0.01–0.25°.
+/// * Wavelengths and tolerance, by the target, from the measured speed–accuracy chart
+///   (docs/approximations.md): 20 nm steps and tolerance 3e-2 for a target of 1 or more; 10 nm and
+///   1e-2 (the full table's) for a target of 0.3 to 1; 5 nm and 3e-3 below.
+pub fn scene_sized(scene: &Scene, delta_e_target: f64, r_max_um: f64) -> TableSizing {
+    let pitch = scene.camera.fov_deg / scene.camera.width.max(1) as f64;
+    let ring = (0.380 / (2.0 * r_max_um.max(0.01))).to_degrees();
+    let step = pitch
+        .min(scene.sun.angular_diameter_deg / 4.0)
+        .min(ring / 8.0)
+        .clamp(0.01, 0.25);
+    let angles_deg = angle_grid(scene, step);
+    let angle_step_deg = angles_deg
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(0.0, f64::max);
+    let (count, tolerance) = if delta_e_target >= 1.0 {
+        (21, 3e-2)
+    } else if delta_e_target >= 0.3 {
+        (41, 1e-2)
+    } else {
+        (81, 3e-3)
+    };
+    let wavelengths_nm = (0..count)
+        .map(|k| 380.0 + 400.0 * k as f64 / (count - 1) as f64)
+        .collect();
+    TableSizing {
+        angles_deg,
+        angle_step_deg,
+        wavelengths_nm,
+        tolerance,
+    }
+}

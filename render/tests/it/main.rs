@@ -1,0 +1,6 @@
+//! The renderer's integration tests: one test binary, one module per subject.
+
+mod colour_science;
+mod render;
+mod render_output;
+mod render_presets;

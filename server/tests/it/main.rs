@@ -1,0 +1,13 @@
+//! The service's integration tests over real HTTP on loopback: one test binary, one module per
+//! subject, with the shared harness in [`support`].
+
+mod deploy_auth;
+mod deploy_local;
+mod http;
+mod openapi;
+mod page_chromium;
+mod real_source;
+mod render;
+mod schemathesis;
+mod store;
+mod support;

@@ -1,0 +1,266 @@
+//! The page `GET /` in headless Chromium (Debian's `/usr/bin/chromium`, or `GLORY_CHROMIUM`),
+//! against the real server with the real table source on loopback.
+//!
+//! Chromium is driven through the DevTools protocol over `--remote-debugging-pipe` (JSON
+//! messages separated by NUL bytes on file descriptors 3 and 4), so no WebSocket client is
+//! needed. The test opens the page with parameters in its hash, waits for the picture (through
+//! the page's retries while the table is computed: `--inline-seconds 0` makes the first answer a
+//! 503), moves the sun-elevation slider, and checks that the page loaded a different picture.
+//! Without Chromium the test skips with one line (and fails under `GLORY_REQUIRE_ALL=1`).
+
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, channel};
+use std::time::{Duration, Instant};
+
+use crate::support::TestServer;
+use glory_server::lut_source::LutSource;
+use serde_json::{Value, json};
+
+struct Browser {
+    child: Child,
+    to: ChildStdin,
+    from: Receiver<Value>,
+    next_id: u64,
+    session: Option<String>,
+    _profile: tempfile::TempDir,
+}
+
+fn chromium() -> Option<String> {
+    glory_testkit::program(
+        "GLORY_CHROMIUM",
+        &["/usr/bin/chromium", "/usr/bin/chromium-browser", "chromium"],
+        "scripts/test.sh installs Debian's chromium",
+    )
+    .map(|p| p.display().to_string())
+}
+
+impl Browser {
+    fn launch(binary: &str) -> Browser {
+        let profile = tempfile::tempdir().unwrap();
+        let log = std::fs::File::create(profile.path().join("chromium.log")).unwrap();
+        let mut child = Command::new("sh")
+            // fd 3: what Chromium reads (our stdin pipe); fd 4: what it writes (our stdout pipe).
+            .arg("-c")
+            .arg("exec \"$0\" \"$@\" 3<&0 4>&1 0</dev/null 1>&2")
+            .arg(binary)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--remote-debugging-pipe",
+            ])
+            .arg(format!("--user-data-dir={}", profile.path().display()))
+            .arg("about:blank")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(log)
+            .spawn()
+            .expect("chromium starts");
+        let to = child.stdin.take().unwrap();
+        let out = child.stdout.take().unwrap();
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            let mut r = BufReader::new(out);
+            loop {
+                let mut buf = Vec::new();
+                match r.read_until(0, &mut buf) {
+                    Ok(0) | Err(_) => return,
+                    Ok(_) => {
+                        if buf.last() == Some(&0) {
+                            buf.pop();
+                        }
+                        if let Ok(v) = serde_json::from_slice::<Value>(&buf)
+                            && tx.send(v).is_err()
+                        {
+                            return;
+                        }
+                    }
+                }
+            }
+        });
+        Browser {
+            child,
+            to,
+            from: rx,
+            next_id: 1,
+            session: None,
+            _profile: profile,
+        }
+    }
+
+    /// Sends one command (to the attached page once there is one) and waits for its answer.
+    fn call(&mut self, method: &str, params: Value) -> Value {
+        let id = self.next_id;
+        self.next_id += 1;
+        let mut msg = json!({"id": id, "method": method, "params": params});
+        if let Some(s) = &self.session {
+            msg["sessionId"] = json!(s);
+        }
+        let mut bytes = serde_json::to_vec(&msg).unwrap();
+        bytes.push(0);
+        self.to.write_all(&bytes).unwrap();
+        self.to.flush().unwrap();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let v = self
+                .from
+                .recv_timeout(left)
+                .unwrap_or_else(|_| panic!("chromium did not answer {method}"));
+            if v["id"] == id {
+                assert!(v.get("error").is_none(), "{method}: {v}");
+                return v["result"].clone();
+            }
+        }
+    }
+
+    /// Opens `url` in a new page and talks to that page from now on.
+    fn open(&mut self, url: &str) {
+        let t = self.call("Target.createTarget", json!({"url": url}));
+        let target = t["targetId"].as_str().unwrap().to_string();
+        let s = self.call(
+            "Target.attachToTarget",
+            json!({"targetId": target, "flatten": true}),
+        );
+        self.session = Some(s["sessionId"].as_str().unwrap().to_string());
+    }
+
+    /// The value of a JavaScript expression in the page.
+    fn eval(&mut self, expr: &str) -> Value {
+        let r = self.call(
+            "Runtime.evaluate",
+            json!({"expression": expr, "returnByValue": true, "awaitPromise": true}),
+        );
+        assert!(r.get("exceptionDetails").is_none(), "{expr}: {r}");
+        r["result"]["value"].clone()
+    }
+
+    /// Polls the picture's state until `done` holds for it.
+    fn wait_for(&mut self, what: &str, timeout: Duration, done: impl Fn(&Value) -> bool) -> Value {
+        let t0 = Instant::now();
+        let mut seen_computing = false;
+        loop {
+            let v = self.eval(
+                "(() => { const i = document.getElementById('picture'); \
+                  if (!i) return {state: 'no page yet'}; \
+                  return {state: i.dataset.state, hash: i.dataset.hash || null, \
+                          query: i.dataset.query || null, retries: Number(i.dataset.retries || 0), \
+                          w: i.naturalWidth, h: i.naturalHeight, \
+                          status: document.getElementById('status').textContent, \
+                          error: document.getElementById('status').className === 'error', \
+                          hash_of_page: location.hash}; })()",
+            );
+            seen_computing |= v["state"] == "computing";
+            if done(&v) {
+                let mut v = v;
+                v["seen_computing"] = json!(seen_computing);
+                return v;
+            }
+            assert!(t0.elapsed() < timeout, "{what}: still {v}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_shows_a_new_picture_when_a_slider_moves() {
+    let Some(binary) = chromium() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    // Every table that is not ready answers 503 at once: the page must retry.
+    let server =
+        TestServer::start_with_source(dir.path(), Arc::new(LutSource), |c| c.inline_seconds = 0.0)
+            .await;
+    let base = server.base.clone();
+
+    // The page itself.
+    let page = reqwest::get(format!("{base}/")).await.unwrap();
+    assert_eq!(page.status(), 200);
+    assert_eq!(page.headers()["content-type"], "text/html; charset=utf-8");
+    let html = page.text().await.unwrap();
+    assert!(html.contains("<option value=\"fog\""));
+    assert!(html.contains("/openapi.yaml"));
+
+    let url = format!(
+        "{base}/#width=64&height=48&wavelengths_nm=450,550,650&reff_um=4&veff=0.05&fov_deg=30\
+         &sun_elevation_deg=15"
+    );
+    let result = tokio::task::spawn_blocking(move || {
+        let mut b = Browser::launch(&binary);
+        b.open(&url);
+        let first = b.wait_for("the first picture", Duration::from_secs(240), |v| {
+            v["state"] == "loaded"
+        });
+        assert_eq!(
+            (first["w"].as_u64(), first["h"].as_u64()),
+            (Some(64), Some(48))
+        );
+        assert!(first["retries"].as_u64().unwrap() >= 1, "{first}");
+        assert!(first["seen_computing"].as_bool().unwrap() || first["retries"].as_u64() >= Some(1));
+        assert!(
+            first["query"]
+                .as_str()
+                .unwrap()
+                .contains("sun_elevation_deg=15")
+        );
+        let hash1 = first["hash"].as_str().unwrap().to_string();
+
+        // Move the sun-elevation slider as a person would.
+        b.eval(
+            "(() => { const e = document.getElementById('sun_elevation_deg'); e.value = '30'; \
+              e.dispatchEvent(new Event('input', {bubbles: true})); return true; })()",
+        );
+        let second = b.wait_for("the second picture", Duration::from_secs(120), |v| {
+            v["state"] == "loaded" && v["hash"].as_str().is_some_and(|h| h != hash1)
+        });
+        assert_eq!(
+            (second["w"].as_u64(), second["h"].as_u64()),
+            (Some(64), Some(48))
+        );
+        assert!(
+            second["query"]
+                .as_str()
+                .unwrap()
+                .contains("sun_elevation_deg=30"),
+            "{second}"
+        );
+        assert!(
+            second["hash_of_page"]
+                .as_str()
+                .unwrap()
+                .contains("sun_elevation_deg=30")
+        );
+
+        // A bad parameter is shown as the server's problem.
+        b.eval(
+            "(() => { const e = document.getElementById('wavelengths_nm'); e.value = '300:700:5'; \
+              e.dispatchEvent(new Event('input', {bubbles: true})); return true; })()",
+        );
+        let bad = b.wait_for("the error", Duration::from_secs(30), |v| {
+            v["state"] == "error"
+        });
+        assert!(bad["error"].as_bool().unwrap());
+        assert!(
+            bad["status"].as_str().unwrap().contains("wavelengths_nm"),
+            "{bad}"
+        );
+        (first, second)
+    })
+    .await;
+    server.stop().await;
+    let (first, second) = result.expect("the browser part passed");
+    eprintln!("first: {first}\nsecond: {second}");
+}

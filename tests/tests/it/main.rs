@@ -1,0 +1,4 @@
+//! Cross-crate integration tests: one test binary, one module per subject.
+
+mod client_server;
+mod interpolation;
