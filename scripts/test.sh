@@ -14,7 +14,7 @@ cd "$(dirname "$0")/.."
 apt_pkgs=()
 command -v chromium >/dev/null 2>&1 || apt_pkgs+=(chromium)
 command -v nginx >/dev/null 2>&1 || [ -x /usr/sbin/nginx ] || apt_pkgs+=(nginx)
-# A TrueType font for the text of `glory chart` (client/tests/chart.rs).
+# A TrueType font for the text of `glory chart` (cli/tests/it/chart.rs).
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || apt_pkgs+=(fonts-dejavu-core)
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   echo "== installing Debian packages: ${apt_pkgs[*]}"
@@ -40,9 +40,14 @@ GLORY_CACHE_DIR="$(mktemp -d "${TMPDIR:-/tmp}/glory-test-cache.XXXXXX")"
 export GLORY_CACHE_DIR
 trap 'rm -rf "$GLORY_CACHE_DIR"' EXIT
 
+# Here every outside program is provided, so a test that would skip for want of one fails instead.
+export GLORY_REQUIRE_ALL=1
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+echo "== crate dependency map"
+scripts/check-deps.sh
 echo "== cargo test"
 cargo test --workspace --locked

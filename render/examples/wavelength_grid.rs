@@ -2,7 +2,7 @@
 //! 10 nm table (41 wavelengths, the default) and from a 5 nm one (81), at the same exposure, compared
 //! pixel by pixel as displayed (linear sRGB clipped to [0, 1]) by CIEDE2000 under D65.
 //!
-//! `cargo run --release -p glory-client --example wavelength_grid -- [PRESET] [WIDTH HEIGHT]`
+//! `cargo run --release -p glory-render --example wavelength_grid -- [PRESET] [WIDTH HEIGHT]`
 //! (docs/gallery.md reports its output; the tables take most of the time).
 
 use glory_optics::colour::{Rgb, d65_white, delta_e_2000, linear_srgb_to_xyz, xyz_to_lab};

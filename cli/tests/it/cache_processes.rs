@@ -13,7 +13,7 @@ fn server(url: &str) -> glory_client::Server {
 fn glory_at_once(n: usize, args: impl Fn(usize) -> Vec<String>) -> Vec<std::process::Output> {
     let children: Vec<_> = (0..n)
         .map(|i| {
-            std::process::Command::new(env!("CARGO_BIN_EXE_glory"))
+            crate::glory_command()
                 .args(args(i))
                 .env_remove("GLORY_SERVER")
                 .stdout(std::process::Stdio::piped())

@@ -2,8 +2,8 @@
 //! per table built (per grid cell), every number finite, and the PNGs decode. Plus the scene-sized
 //! table against the full one: within the colour target, and cheaper.
 
+use crate::glory;
 use std::path::PathBuf;
-use std::process::Command;
 
 use glory_cli::chart;
 use glory_render::picture::{self, PictureSpec};
@@ -14,13 +14,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("glory-chart-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn glory(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_glory"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 fn decode_png(path: &std::path::Path) -> (u32, u32) {

@@ -1,13 +1,6 @@
 //! `glory lut build` and `glory lut inspect`: the command-line contract.
 
-use std::process::Command;
-
-fn glory(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_glory"))
-        .args(args)
-        .output()
-        .expect("run glory")
-}
+use crate::glory;
 
 #[test]
 fn build_then_inspect_round_trips_the_table() {

@@ -1,13 +1,6 @@
 //! `glory mie`: the command-line contract (JSON shape, full precision, errors as one line and exit 2).
 
-use std::process::Command;
-
-fn glory(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_glory"))
-        .args(args)
-        .output()
-        .expect("run glory")
-}
+use crate::glory;
 
 #[test]
 fn json_has_the_contract_shape_and_round_trips_the_engine() {

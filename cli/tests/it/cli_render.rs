@@ -1,13 +1,7 @@
 //! `glory render` as a user runs it: PNG and OpenEXR files of the asked size, and bad input refused
 //! in one line with exit code 2.
 
-fn glory(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_glory"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
+use crate::glory;
 #[test]
 fn glory_render_writes_a_png_of_the_asked_size() {
     let dir = std::env::temp_dir().join(format!("glory-render-{}", std::process::id()));
@@ -92,7 +86,7 @@ fn glory_render_writes_openexr_for_an_exr_name_or_format() {
     let by_name = dir.join("a.exr");
     let by_flag = dir.join("b.img");
     for (out, extra) in [(&by_name, &[][..]), (&by_flag, &["--format", "exr"][..])] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_glory"))
+        let o = crate::glory_command()
             .args(base)
             .args(extra)
             .arg("-o")
@@ -108,7 +102,7 @@ fn glory_render_writes_openexr_for_an_exr_name_or_format() {
                 .all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0))
         );
     }
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_glory"))
+    let o = crate::glory_command()
         .args(base)
         .args(["--format", "tiff", "-o"])
         .arg(dir.join("c.tiff"))

@@ -3,7 +3,7 @@
 
 Usage: colour_science.py RUST_JSON
 
-RUST_JSON is written by client/tests/colour_science.rs: cases, each a wavelength grid as the
+RUST_JSON is written by render/tests/it/colour_science.rs: cases, each a wavelength grid as the
 renderer samples it (10 nm and 5 nm), the white the renderer adapts to (the sunlight at the fog),
 and test spectra (blackbodies, the solar spectrum, narrow bands, equal energy, a ringing glory-like
 spectrum) with the renderer's linear sRGB (its 3 x N matrix, render/colour.rs) and its encoded sRGB
