@@ -44,19 +44,27 @@ impl TableSpec {
             );
         }
         let grid = "START:STOP:COUNT, A,B,C, or a list of numbers";
-        let required = |name: &str| FieldError::new(format!("/{name}"), "missing");
+        let distribution = "a distribution string or object";
+        let index = "\"water\", \"RE+IMi\" or {\"kind\": \"constant\", \"re\": …, \"im\": …}";
+        let required = |name: &str, allowed: &str| {
+            FieldError::new(format!("/{name}"), "missing").allowed(allowed)
+        };
+        // A structured index names the member that is not a number.
+        if let Some(serde_json::Value::Object(m)) = obj.get("index")
+            && let Some((k, _)) = m.iter().find(|(k, v)| {
+                ["re", "im", "temperature_c"].contains(&k.as_str()) && !v.is_number()
+            })
+        {
+            return Err(FieldError::new(format!("/index/{k}"), "must be a number").allowed(index));
+        }
         Ok(TableSpec {
-            distribution: field(obj, "distribution", "a distribution string or object")?
-                .ok_or_else(|| required("distribution"))?,
+            distribution: field(obj, "distribution", distribution)?
+                .ok_or_else(|| required("distribution", distribution))?,
             wavelengths_nm: field(obj, "wavelengths_nm", grid)?
-                .ok_or_else(|| required("wavelengths_nm"))?,
-            angles_deg: field(obj, "angles_deg", grid)?.ok_or_else(|| required("angles_deg"))?,
-            index: field(
-                obj,
-                "index",
-                "\"water\", \"RE+IMi\" or {\"kind\": \"constant\", \"re\": …, \"im\": …}",
-            )?
-            .unwrap_or(StrOr::Str("water".into())),
+                .ok_or_else(|| required("wavelengths_nm", grid))?,
+            angles_deg: field(obj, "angles_deg", grid)?
+                .ok_or_else(|| required("angles_deg", grid))?,
+            index: field(obj, "index", index)?.unwrap_or(StrOr::Str("water".into())),
             temperature_c: field(obj, "temperature_c", "a number, °C")?,
             medium_index: field(obj, "medium_index", "a number")?,
             tolerance: field(obj, "tolerance", "a number")?,

@@ -29,13 +29,8 @@ pub(super) fn tables(
         .distribution
         .clone()
         .unwrap_or_else(|| preset.distribution.to_owned());
-    if distribution.starts_with('@') {
-        return Err(err(
-            "/distribution",
-            "a picture's distribution is written out, not read from a file".into(),
-            "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
-        ));
-    }
+    // A distribution string is checked (and `@FILE` refused: the request layer reads no files)
+    // when the largest radius is taken below.
     let second_distribution = match (&scene.fog.second, &spec.second_distribution) {
         (None, Some(_)) => {
             return Err(err(
@@ -50,13 +45,6 @@ pub(super) fn tables(
                 .clone()
                 .or_else(|| preset.second_distribution.map(str::to_owned))
                 .unwrap_or_else(|| distribution.clone());
-            if d.starts_with('@') {
-                return Err(err(
-                    "/second_distribution",
-                    "a picture's distribution is written out, not read from a file".into(),
-                    "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
-                ));
-            }
             Some(d)
         }
     };
