@@ -40,4 +40,3 @@ pub const ENGINE_VERSION: &str = concat!(
     env!("CARGO_PKG_VERSION"),
     "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma-lentz1"
 );
-
