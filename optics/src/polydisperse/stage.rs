@@ -1,0 +1,319 @@
+//! One stage of one wavelength's integral over radius (the proxy stage on a few angles, or the full
+//! stage on every evaluated angle): what is fixed for it ([`Wavelength`]), its Gauss–Kronrod
+//! (7, 15) panels in r ([`Panel`]; QUADPACK's QK15 rule, `kronrod`), their evaluation in parallel,
+//! and the proxy stage's speculation for the full stage ([`SPECULATION_SCORE`]).
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::interpolation::AngleInterpolation;
+use super::kronrod;
+use super::scratch::{Lease, Scratch, ScratchPool, VecPool, take_zeroed};
+use crate::OpticsError;
+use crate::distribution::TruncatedDistribution;
+use crate::mie::{AngleSet, BatchEvaluator, BatchTable, Mie, MieCoefficients};
+
+/// One Gauss–Kronrod panel of one wavelength's integral.
+pub(super) struct Panel {
+    pub(super) a: f64,
+    pub(super) b: f64,
+    /// Kronrod integrals: i1 (J), i2 (J), cext, csca, cabs, g·csca, cback.
+    pub(super) value: Vec<f64>,
+    /// |K − G| of i1 + i2 (J), then of cext, csca.
+    pub(super) err: Vec<f64>,
+    /// Σ of the series terms over the panel's radii.
+    pub(super) terms: u64,
+    /// The same span at every angle of the full stage, evaluated from this panel's coefficients
+    /// when it was born (proxy stage only; see [`SPECULATION_SCORE`]).
+    pub(super) full: Option<Box<Panel>>,
+}
+
+impl Panel {
+    /// The panel's largest share of the allowed error, over the angles and cross-sections.
+    pub(super) fn score(&self, allowed: &[f64]) -> f64 {
+        self.err
+            .iter()
+            .zip(allowed)
+            .map(|(e, a)| e / a)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A proxy-stage panel born with an error estimate below this share of the allowed error is also
+/// evaluated at every angle of the full stage at once, from the coefficients just computed for it,
+/// and the full stage takes that evaluation if the span survives (exactly what evaluating the span
+/// there would give: same nodes, same coefficient groups). Measured on the glory slice (tolerance
+/// 1e-3): 87 % of the panels born in the proxy stage that survived it were born below 1e-3 and none
+/// born below it was split later (of those born below 3e-3, 154 were); the full stage then computes
+/// the coefficients of only the remaining spans. A panel speculated and later split costs its
+/// full-angle sums in vain (counted in the work); a wrong guess costs time, never accuracy.
+pub const SPECULATION_SCORE: f64 = 1e-3;
+
+/// The full stage a proxy stage speculates for: its [`Wavelength`] and the current allowed errors of
+/// the proxy's angles and cross-sections.
+pub(super) struct Speculation<'a, 'b> {
+    pub(super) full: &'a Wavelength<'b>,
+    pub(super) allowed: &'a [f64],
+}
+
+/// Number of cross-section quantities after the 2J angular ones.
+pub(super) const N_CROSS: usize = 5;
+
+/// Everything fixed for one wavelength.
+pub(super) struct Wavelength<'a> {
+    pub(super) k: f64,
+    pub(super) dx0: f64,
+    pub(super) m: Complex64,
+    pub(super) angles: &'a AngleSet,
+    /// πₙ, τₙ tabulated once per table, when it fits [`BATCH_TABLE_MAX_BYTES`].
+    ///
+    /// [`BATCH_TABLE_MAX_BYTES`]: super::BATCH_TABLE_MAX_BYTES
+    pub(super) table: Option<&'a BatchTable>,
+    /// Where the angular sums may stop ([`BatchEvaluator::with_term_cutoff`]).
+    pub(super) term_cutoff: f64,
+    pub(super) dist: &'a TruncatedDistribution,
+    /// When `angles` are Chebyshev nodes standing for the requested angles: the map to them.
+    pub(super) interp: Option<&'a AngleInterpolation>,
+    /// The build's scratches (every stage and wavelength uses the same term cutoff).
+    pub(super) pool: &'a ScratchPool,
+    /// This stage's dropped panels' vectors.
+    pub(super) vecs: &'a VecPool,
+}
+
+impl Wavelength<'_> {
+    /// An angular quantity at the evaluated angles, at the requested ones.
+    pub(super) fn at_requested(&self, v: &[f64]) -> Vec<f64> {
+        match self.interp {
+            Some(i) => i.apply(v),
+            None => v.to_vec(),
+        }
+    }
+
+    /// Accumulate `weight ×` the integrand at radius r into `value` (layout of [`Panel::value`]);
+    /// returns the number of series terms used.
+    pub(super) fn add_radius(
+        &self,
+        r: f64,
+        weight: f64,
+        scratch: &mut Scratch,
+        value: &mut [f64],
+    ) -> Result<u64, OpticsError> {
+        if weight == 0.0 {
+            return Ok(0);
+        }
+        let x = self.k * r;
+        let j = self.angles.len();
+        let Scratch {
+            mie,
+            s1,
+            s2,
+            i1,
+            i2,
+            ..
+        } = scratch;
+        let c = mie.evaluate(x, self.m, self.angles, s1, s2)?;
+        i1.clear();
+        i1.extend(s1.iter().map(|s| s.norm_sqr()));
+        i2.clear();
+        i2.extend(s2.iter().map(|s| s.norm_sqr()));
+        Ok(self.accumulate(r, weight, c, &i1[..j], &i2[..j], value))
+    }
+
+    /// `value += weight ×` the integrand of the sphere of radius r with coefficients `c` and
+    /// intensities `i1` = |S1|², `i2` = |S2|²; returns its number of terms.
+    fn accumulate(
+        &self,
+        r: f64,
+        weight: f64,
+        c: &MieCoefficients,
+        i1: &[f64],
+        i2: &[f64],
+        value: &mut [f64],
+    ) -> u64 {
+        let e = c.efficiencies();
+        let j = self.angles.len();
+        let w_i = weight / (self.k * self.k);
+        for (q, s) in value[..j].iter_mut().zip(i1) {
+            *q += w_i * s;
+        }
+        for (q, s) in value[j..2 * j].iter_mut().zip(i2) {
+            *q += w_i * s;
+        }
+        let area = std::f64::consts::PI * r * r * weight;
+        let cross = &mut value[2 * j..];
+        cross[0] += e.qext * area;
+        cross[1] += e.qsca * area;
+        cross[2] += e.qabs * area;
+        cross[3] += e.g * e.qsca * area;
+        cross[4] += e.qback * area / (4.0 * std::f64::consts::PI);
+        c.terms() as u64
+    }
+
+    pub(super) fn new_scratch(&self) -> Scratch {
+        Scratch {
+            mie: Mie::new(),
+            s1: vec![Complex64::default(); self.angles.len()],
+            s2: vec![Complex64::default(); self.angles.len()],
+            batch: BatchEvaluator::new()
+                .with_term_cutoff(self.term_cutoff)
+                .without_coefficient_vectors(),
+            i1: Vec::new(),
+            i2: Vec::new(),
+            gauss: Vec::new(),
+            one: Vec::new(),
+            diff: Vec::new(),
+        }
+    }
+
+    /// A scratch from the build's pool (or a new one), its amplitudes sized for these angles.
+    fn lease(&self) -> Lease<'_> {
+        let pooled = self.pool.0.lock().ok().and_then(|mut p| p.pop());
+        let mut scratch = pooled.unwrap_or_else(|| self.new_scratch());
+        let a = self.angles.len();
+        scratch.s1.resize(a, Complex64::default());
+        scratch.s2.resize(a, Complex64::default());
+        Lease {
+            scratch,
+            pool: self.pool,
+        }
+    }
+
+    /// Integrate over one panel with the (7, 15) pair.
+    fn panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
+        let j = self.angles.len();
+        if let Some(table) = self.table {
+            // All 15 radii at once against the shared table (`mie::batch`).
+            let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
+            let (batch, i1, i2) = scratch.intensities(15 * j);
+            batch.evaluate_intensities(&xs, self.m, table, i1, i2)?;
+            return self.batched_panel(a, b, scratch);
+        }
+        let q = 2 * j + N_CROSS;
+        let mut kron = self.vecs.zeros(q);
+        let (mut gauss, mut one) = (
+            take_zeroed(&mut scratch.gauss, q),
+            take_zeroed(&mut scratch.one, q),
+        );
+        let mut terms = 0;
+        for (r, wk, wg) in kronrod::nodes(a, b) {
+            let pdf = self.dist.pdf(r)?;
+            one.iter_mut().for_each(|v| *v = 0.0);
+            terms += self.add_radius(r, pdf, scratch, &mut one)?;
+            for i in 0..q {
+                kron[i] += wk * one[i];
+                gauss[i] += wg * one[i];
+            }
+        }
+        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
+        (scratch.gauss, scratch.one) = (gauss, one);
+        Ok(panel)
+    }
+
+    /// The same span at this wavelength's angles from the coefficients `scratch.batch` holds for its
+    /// nodes (a proxy stage's [`Self::panel`] just computed them); `None` without a table.
+    fn resummed(
+        &self,
+        a: f64,
+        b: f64,
+        scratch: &mut Scratch,
+    ) -> Result<Option<Panel>, OpticsError> {
+        let Some(table) = self.table else {
+            return Ok(None);
+        };
+        let j = self.angles.len();
+        let (batch, i1, i2) = scratch.intensities(15 * j);
+        batch.resum_intensities(table, i1, i2)?;
+        self.batched_panel(a, b, scratch).map(Some)
+    }
+
+    /// The panel from its 15 radii's |S1|², |S2|² in `scratch.i1`, `i2` and their coefficients in
+    /// `scratch.batch`.
+    fn batched_panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
+        let j = self.angles.len();
+        let q = 2 * j + N_CROSS;
+        let mut kron = self.vecs.zeros(q);
+        let (mut gauss, mut one) = (
+            take_zeroed(&mut scratch.gauss, q),
+            take_zeroed(&mut scratch.one, q),
+        );
+        let mut terms = 0;
+        let cs = scratch.batch.coefficients();
+        for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
+            let pdf = self.dist.pdf(*r)?;
+            let (s1, s2) = (&scratch.i1[i * j..][..j], &scratch.i2[i * j..][..j]);
+            terms += scratch.batch.terms_used()[i] as u64;
+            if *wg == 0.0 {
+                // A Kronrod-only node: straight into the Kronrod sums.
+                self.accumulate(*r, pdf * wk, c, s1, s2, &mut kron);
+                continue;
+            }
+            one.iter_mut().for_each(|v| *v = 0.0);
+            self.accumulate(*r, pdf, c, s1, s2, &mut one);
+            for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&one) {
+                *k += wk * o;
+                *g += wg * o;
+            }
+        }
+        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
+        (scratch.gauss, scratch.one) = (gauss, one);
+        Ok(panel)
+    }
+
+    /// A panel from its Kronrod and Gauss sums: the error estimate |K15 − G7| of i₁ + i₂ at the
+    /// requested angles (carried there by the local interpolation), then of C_ext, C_sca.
+    fn finish_panel(
+        &self,
+        a: f64,
+        b: f64,
+        kron: Vec<f64>,
+        gauss: &[f64],
+        terms: u64,
+        diff: &mut Vec<f64>,
+    ) -> Panel {
+        let j = self.angles.len();
+        diff.clear();
+        diff.extend((0..j).map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i]));
+        let mut err = self.vecs.take();
+        err.reserve(self.interp.map_or(j, |i| i.requested) + 2);
+        match self.interp {
+            Some(i) => i.apply_local_abs(diff, &mut err),
+            None => err.extend(diff.iter().map(|d| d.abs())),
+        }
+        err.push((kron[2 * j] - gauss[2 * j]).abs());
+        err.push((kron[2 * j + 1] - gauss[2 * j + 1]).abs());
+        Panel {
+            a,
+            b,
+            value: kron,
+            err,
+            terms,
+            full: None,
+        }
+    }
+}
+
+/// Evaluate panels in parallel, one per task, each thread with its own Mie scratch; with
+/// `speculation`, a panel born below [`SPECULATION_SCORE`] is evaluated for its full stage too.
+pub(super) fn evaluate_panels(
+    wl: &Wavelength<'_>,
+    spans: &[(f64, f64)],
+    speculation: Option<&Speculation<'_, '_>>,
+) -> Result<Vec<Panel>, OpticsError> {
+    spans
+        .par_iter()
+        .map_init(
+            || wl.lease(),
+            |lease, &(a, b)| {
+                let scratch = &mut lease.scratch;
+                let mut p = wl.panel(a, b, scratch)?;
+                // Only after a batched panel: `resummed` sums the coefficients the batch holds.
+                if let (Some(sp), Some(_)) = (speculation, wl.table) {
+                    if p.score(sp.allowed) < SPECULATION_SCORE {
+                        p.full = sp.full.resummed(a, b, scratch)?.map(Box::new);
+                    }
+                }
+                Ok(p)
+            },
+        )
+        .collect()
+}
