@@ -22,6 +22,7 @@ pub mod mie;
 pub mod polydisperse;
 pub mod quadrature;
 pub mod rayleigh;
+mod simd;
 pub mod solar;
 pub mod species;
 pub mod water;

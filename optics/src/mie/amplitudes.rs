@@ -21,6 +21,7 @@ use num_complex::Complex64;
 use super::angles::AngleSet;
 use super::angular_table::AngularTable;
 use super::coefficients::MieCoefficients;
+use crate::simd::{self, Level};
 
 /// Per-order constants of the sums: cₙaₙ, cₙbₙ, σₙcₙaₙ, σₙcₙbₙ, n, n+1, and the π recurrence
 /// coefficients for the step to order n+1.
@@ -287,21 +288,16 @@ pub(crate) fn sums(
 ) {
     assert_eq!(s1.len(), angles.len());
     assert_eq!(s2.len(), angles.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { sums_avx512(orders, angles, s1, s2) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: as above.
-            return unsafe { sums_avx2(orders, angles, s1, s2) };
-        }
+    match simd::level() {
+        // SAFETY: `simd::level` returns this level only where its features were detected at run
+        // time.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { sums_avx512(orders, angles, s1, s2) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { sums_avx2(orders, angles, s1, s2) },
+        Level::Baseline => sums_generic::<Plain, 2>(orders, angles, s1, s2),
     }
-    sums_generic::<Plain, 2>(orders, angles, s1, s2)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -340,21 +336,16 @@ pub(crate) fn sums_with_table(
     assert!(orders.len() <= table.n_max, "table too short");
     assert_eq!(s1.len(), angles.len());
     assert_eq!(s2.len(), angles.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { sums_table_avx512(orders, angles, table, s1, s2) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: as above.
-            return unsafe { sums_table_avx2(orders, angles, table, s1, s2) };
-        }
+    match simd::level() {
+        // SAFETY: `simd::level` returns this level only where its features were detected at run
+        // time.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { sums_table_avx512(orders, angles, table, s1, s2) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { sums_table_avx2(orders, angles, table, s1, s2) },
+        Level::Baseline => sums_table_generic::<Plain, 2>(orders, angles, table, s1, s2),
     }
-    sums_table_generic::<Plain, 2>(orders, angles, table, s1, s2)
 }
 
 /// The baseline kernel alone, for tests that compare it with the vector builds.

@@ -34,6 +34,7 @@ use super::coefficients::{
 };
 use super::logderiv;
 use crate::OpticsError;
+use crate::simd::{self, Level};
 
 /// Spheres per group.
 pub const LANES: usize = 8;
@@ -661,21 +662,16 @@ fn lanes_avx2(g: &[Group], n: usize, s: &mut [LaneScratch], k: Option<RowSink<'_
 }
 
 fn dispatch(g: &[Group], n: usize, s: &mut [LaneScratch], k: Option<RowSink<'_>>) -> Results {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { lanes_avx512(g, n, s, k) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: as above.
-            return unsafe { lanes_avx2(g, n, s, k) };
-        }
+    match simd::level() {
+        // SAFETY: `simd::level` returns this level only where its features were detected at run
+        // time.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { lanes_avx512(g, n, s, k) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { lanes_avx2(g, n, s, k) },
+        Level::Baseline => lanes_body::<Plain>(g, n, s, k),
     }
-    lanes_body::<Plain>(g, n, s, k)
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! the local Lagrange one for the panels' error estimates, and the kernel that applies the map.
 
 use crate::OpticsError;
+use crate::simd::{self, Level};
 
 /// Requested angles served from Chebyshev nodes in θ.
 ///
@@ -138,22 +139,16 @@ impl AngleInterpolation {
     /// Values at the nodes → values at the requested angles.
     pub fn apply(&self, at_nodes: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.requested];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the feature this function is compiled for was detected at run time.
-                unsafe { axpy_columns_avx512(&self.weights, at_nodes, &mut out) };
-                return out;
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: as above.
-                unsafe { axpy_columns_avx2(&self.weights, at_nodes, &mut out) };
-                return out;
-            }
+        match simd::level() {
+            // SAFETY: `simd::level` returns this level only where its features (a superset of
+            // this build's) were detected at run time.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => unsafe { axpy_columns_avx512(&self.weights, at_nodes, &mut out) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx2 => unsafe { axpy_columns_avx2(&self.weights, at_nodes, &mut out) },
+            Level::Baseline => axpy_columns(&self.weights, at_nodes, &mut out),
         }
-        axpy_columns(&self.weights, at_nodes, &mut out);
         out
     }
 }

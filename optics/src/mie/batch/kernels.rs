@@ -8,6 +8,7 @@ use num_complex::Complex64;
 use super::table::{BatchTable, PAD};
 use crate::mie::amplitudes::{Fused, MulAdd, Plain};
 use crate::mie::coefficients::MieCoefficients;
+use crate::simd::{self, Level};
 
 /// Coefficients of one order n of one sphere, with ½cₙ = (2n+1)/(2n(n+1)) folded in:
 /// ½cₙ(aₙ + bₙ) re, im, ½cₙ(aₙ − bₙ) re, im. The same rows serve singles and pairs (whose mirrored
@@ -465,19 +466,14 @@ build!(
 build!(run_plain, Plain, 2, 2, 3, 2, 2, 1);
 
 pub(super) fn dispatch(c: Sources<'_>, u: &[usize], t: &BatchTable, out: &mut Output<'_>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the features this function is compiled for were detected at run time.
-            return unsafe { run_avx512(c, u, t, out) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: as above.
-            return unsafe { run_avx2(c, u, t, out) };
-        }
+    match simd::level() {
+        // SAFETY: `simd::level` returns this level only where its features were detected at run
+        // time.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { run_avx512(c, u, t, out) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { run_avx2(c, u, t, out) },
+        Level::Baseline => run_plain(c, u, t, out),
     }
-    run_plain(c, u, t, out)
 }

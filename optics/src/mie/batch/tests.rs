@@ -3,32 +3,35 @@
 use num_complex::Complex64;
 
 use super::evaluator::write_rows;
-use super::kernels::{MAX_R, Output, Sources, run_avx2, run_avx512, run_plain};
+use super::kernels::{MAX_R, Output, Sources, run_plain};
+#[cfg(target_arch = "x86_64")]
+use super::kernels::{run_avx2, run_avx512};
 use super::{BatchEvaluator, BatchTable};
 use crate::mie::angles::AngleSet;
 use crate::mie::coefficient_lanes::LANES;
 use crate::mie::coefficients::MieCoefficients;
 use crate::mie::{Mie, max_terms};
+use crate::simd::{self, Level};
 
 type Build = fn(Sources<'_>, &[usize], &BatchTable, &mut Output<'_>);
 
 /// Every build this machine runs, by name: the baseline always, AVX2 and AVX-512 where detected.
 fn builds() -> Vec<(&'static str, Build)> {
-    #[allow(unused_mut)]
-    let mut b: Vec<(&'static str, Build)> = vec![("baseline", run_plain)];
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        if has!("avx2") && has!("fma") {
-            // SAFETY: the features the build is compiled for were detected at run time.
-            b.push(("avx2", |c, u, t, o| unsafe { run_avx2(c, u, t, o) }));
-        }
-        if has!("avx512f") && has!("fma") {
-            // SAFETY: as above.
-            b.push(("avx512", |c, u, t, o| unsafe { run_avx512(c, u, t, o) }));
-        }
-    }
-    b
+    simd::supported()
+        .into_iter()
+        .map(|level| -> (&'static str, Build) {
+            match level {
+                Level::Baseline => ("baseline", run_plain),
+                // SAFETY: `simd::supported` lists only levels whose features were detected at
+                // run time.
+                #[cfg(target_arch = "x86_64")]
+                Level::Avx2 => ("avx2", |c, u, t, o| unsafe { run_avx2(c, u, t, o) }),
+                // SAFETY: as above.
+                #[cfg(target_arch = "x86_64")]
+                Level::Avx512 => ("avx512", |c, u, t, o| unsafe { run_avx512(c, u, t, o) }),
+            }
+        })
+        .collect()
 }
 
 /// Checks every build against the one-sphere recurrence for spheres `xs` at `deg`, to 1e-12 of
