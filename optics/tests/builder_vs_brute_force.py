@@ -1,4 +1,4 @@
-"""Brute-force size average with miepython, for optics/tests/builder_vs_brute_force.rs.
+"""Brute-force size average with miepython, for optics/tests/it/builder_vs_brute_force.rs.
 
 Reads a JSON request (argv[1]): wavelength_nm, m (real), a Hansen & Travis gamma (r_eff_um, v_eff)
 truncated to [r_min_um, r_max_um], angles_deg, radii (count). Writes a JSON answer (argv[2]):

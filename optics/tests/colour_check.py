@@ -3,7 +3,7 @@
 
 Usage: colour_check.py RUST_JSON
 
-RUST_JSON is written by optics/tests/colour.rs (test ``agrees_with_colour_science``): a 1 nm grid
+RUST_JSON is written by optics/tests/it/colour.rs (test ``agrees_with_colour_science``): a 1 nm grid
 over 360-830 nm, a reference white spectrum (equal energy), test spectra with the XYZ, CIELAB and
 sRGB that glory-optics computed, CIEDE2000 values of the Sharma et al. pairs, one Bradford
 adaptation and some sRGB encodings.

@@ -278,7 +278,7 @@ fn any_method() -> impl Strategy<Value = PhaseMethod> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(crate::proptest_config(64))]
 
     /// Any sphere, any method: an error or finite, non-negative numbers; never NaN.
     #[test]

@@ -26,7 +26,7 @@ fn angles() -> AngleSet {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(crate::proptest_config(400))]
 
     #[test]
     fn conservation_symmetry_and_the_optical_theorem((x, m) in sphere()) {
@@ -73,7 +73,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(crate::proptest_config(200))]
 
     /// The Rayleigh limit (BH 5.7, 5.8) over random small spheres: Qsca to O((|m|x)²), Qabs to
     /// O((|m|x)³) relative, at full precision otherwise.

@@ -1,9 +1,9 @@
 //! Colour science against published data (CIE tables, IEC 61966-2-1, Sharma et al. 2005) and, through
 //! `tests/colour_check.py`, against the colour-science Python package.
 //!
-//! The Python check runs the interpreter named by `GLORY_PYTHON` (default `python3`), which needs
-//! `pip install colour-science`; it fails with a clear message when that is missing, unless
-//! `GLORY_SKIP_PYTHON=1`.
+//! The Python check needs a Python that imports colour-science and numpy (`glory_testkit::python`:
+//! `GLORY_PYTHON`, else the venv of `scripts/test.sh`, else `python3`); without one it is skipped
+//! with one line, or fails under `GLORY_REQUIRE_ALL=1`. A disagreement always fails.
 
 use glory_optics::OpticsError;
 use glory_optics::colour::{
@@ -457,6 +457,9 @@ fn test_spectra(grid: &[f64]) -> Vec<(String, Vec<f64>)> {
 
 #[test]
 fn agrees_with_colour_science() {
+    let Some(python) = glory_testkit::python(&["colour", "numpy"]) else {
+        return;
+    };
     let grid = grid_1nm();
     let reference = vec![1.0; grid.len()];
     let p = SrgbPipeline::new(&grid, &reference).unwrap();
@@ -507,43 +510,22 @@ fn agrees_with_colour_science() {
         "encode": encode,
     });
 
-    let dir = std::env::temp_dir().join(format!("glory-colour-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let json = dir.join("rust_colour.json");
-    std::fs::write(&json, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
-
-    if std::env::var("GLORY_SKIP_PYTHON").as_deref() == Ok("1") {
-        eprintln!("GLORY_SKIP_PYTHON=1: colour-science comparison skipped ({json:?} written)");
-        return;
-    }
-    let python = std::env::var("GLORY_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/colour_check.py");
-    let out = std::process::Command::new(&python)
-        .arg(script)
-        .arg(&json)
-        .output()
-        .unwrap_or_else(|e| {
-            panic!(
-                "could not run {python:?} ({e}). Set GLORY_PYTHON to a Python with colour-science \
-                 (pip install colour-science), or GLORY_SKIP_PYTHON=1 to skip this comparison."
-            )
-        });
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    eprintln!("{stdout}");
-    match out.status.code() {
-        Some(0) => {
-            let _ = std::fs::remove_dir_all(&dir);
-        }
-        Some(3) => panic!(
-            "colour-science is not installed for {python:?}: {stderr}\n\
-             Install it (python3 -m venv /some/venv && /some/venv/bin/pip install colour-science) \
-             and set GLORY_PYTHON=/some/venv/bin/python, or set GLORY_SKIP_PYTHON=1 to skip."
-        ),
-        _ => panic!(
-            "colour-science disagrees with glory-optics (status {:?}):\n{stdout}\n{stderr}\n\
-             input kept at {json:?}",
-            out.status
-        ),
-    }
+    // The interpreter imports colour-science (checked above), so any exit but 0 is a failure: 1 a
+    // disagreement, 3 an import that broke after all, anything else the script itself.
+    let run = glory_testkit::run_python_json(
+        &python,
+        &crate::python_script("colour_check.py"),
+        &doc,
+        &[],
+    );
+    eprintln!("{}", run.stdout);
+    assert!(
+        run.status == Some(0),
+        "colour-science disagrees with glory-optics (colour_check.py under {}, status {:?}):\n\
+         {}\n{}\n(the input JSON is kept in the temporary folder)",
+        python.display(),
+        run.status,
+        run.stdout,
+        run.stderr
+    );
 }

@@ -5,8 +5,10 @@
 //!
 //! The script also averages with half the radii; the difference says how well the brute force
 //! resolves the integral (here ~1e-7), and the builder must agree with it to its tolerance plus that.
-//! The interpreter is `$GLORY_PYTHON` (default `python3`); without miepython the test fails, unless
-//! `GLORY_SKIP_PYTHON=1`.
+//! The interpreter is one that imports miepython and numpy (`glory_testkit::python`:
+//! `GLORY_PYTHON`, else the venv of `scripts/test.sh`, else `python3`); without one the test is
+//! skipped with one line, or fails under `GLORY_REQUIRE_ALL=1`. A script that fails, or a
+//! disagreement, always fails.
 
 use glory_optics::distribution::{Distribution, TruncatedDistribution};
 use glory_optics::polydisperse::{INITIAL_PANEL_DX, IndexModel, TableRequest, build};
@@ -26,38 +28,21 @@ fn brute_force() -> Option<Value> {
         "angles_deg": ANGLES,
         "radii": 6000,
     });
+    let python = glory_testkit::python(&["miepython", "numpy"])?;
     let dir = std::env::temp_dir().join(format!("glory-brute-force-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let req_path = dir.join("request.json");
     let out_path = dir.join("brute_force.json");
-    std::fs::write(&req_path, request.to_string()).unwrap();
-    if std::env::var("GLORY_SKIP_PYTHON").as_deref() == Ok("1") {
-        eprintln!("GLORY_SKIP_PYTHON=1: miepython brute-force comparison skipped");
-        return None;
-    }
-    let python = std::env::var("GLORY_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/builder_vs_brute_force.py"
+    let script = crate::python_script("builder_vs_brute_force.py");
+    let out = out_path.to_str().expect("a UTF-8 temporary path");
+    let run = glory_testkit::run_python_json(&python, &script, &request, &[out]);
+    // The interpreter imports miepython (checked above): any exit but 0 is a failure.
+    assert!(
+        run.status == Some(0),
+        "the brute-force script failed under {} (status {:?}): {}",
+        python.display(),
+        run.status,
+        run.stderr
     );
-    let out = std::process::Command::new(&python)
-        .args([script.as_ref(), req_path.as_os_str(), out_path.as_os_str()])
-        .output()
-        .unwrap_or_else(|e| {
-            panic!(
-                "could not run {python:?} ({e}). Set GLORY_PYTHON to a Python with miepython \
-                 (pip install -r scripts/requirements-test.txt), or GLORY_SKIP_PYTHON=1 to skip."
-            )
-        });
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    match out.status.code() {
-        Some(0) => {}
-        Some(3) => panic!(
-            "miepython is not installed for {python:?}: {stderr}\nInstall scripts/requirements-test.txt \
-             and set GLORY_PYTHON=/some/venv/bin/python, or set GLORY_SKIP_PYTHON=1 to skip."
-        ),
-        _ => panic!("the brute-force script failed ({:?}): {stderr}", out.status),
-    }
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     Some(v)

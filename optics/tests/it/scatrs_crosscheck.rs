@@ -8,7 +8,7 @@ use num_complex::Complex64;
 use proptest::prelude::*;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(crate::proptest_config(200))]
     #[test]
     fn agrees_with_scatrs(lx in (1e-3f64).ln()..(2e4f64).ln(), re in 1.05f64..3.0, lk in (1e-8f64).ln()..(3.0f64).ln()) {
         let (x, m) = (lx.exp(), Complex64::new(re, lk.exp()));

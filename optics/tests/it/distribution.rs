@@ -650,7 +650,7 @@ fn invalid_input_is_a_typed_error() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    #![proptest_config(crate::proptest_config(48))]
 
     /// Any valid narrow-to-moderate gamma, cut at 1e-15, returns its own r_eff and v_eff and
     /// integrates to one.

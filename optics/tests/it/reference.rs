@@ -1,8 +1,7 @@
 //! Every published case in shared/reference/mie_reference.json (Wiscombe's MIEV0 suite, Du 2004,
 //! Bohren & Huffman Appendix A, Wiscombe 1996 Table 3), reproduced within the tolerance the file states
-//! for it. The file is already in our convention (m = n + iκ, Bohren & Huffman amplitudes).
-
-mod common;
+//! for it. The file is already in our convention (m = n + iκ, Bohren & Huffman amplitudes). Skipped
+//! (one line) where shared/ is missing, failed instead under `GLORY_REQUIRE_ALL=1`.
 
 use glory_optics::mie::{AngleSet, mie};
 use num_complex::Complex64;
@@ -22,7 +21,10 @@ fn complex_list(v: &Value) -> Vec<Complex64> {
 
 #[test]
 fn every_published_case_within_its_tolerance() {
-    let path = common::shared_dir().join("reference/mie_reference.json");
+    let Some(shared) = glory_testkit::shared_dir() else {
+        return;
+    };
+    let path = shared.join("reference/mie_reference.json");
     let text = std::fs::read_to_string(&path).expect("read mie_reference.json");
     let doc: Value = serde_json::from_str(&text).unwrap();
     let cases = doc["cases"].as_array().unwrap();
