@@ -7,9 +7,9 @@
 
 use glory_optics::OpticsError;
 use glory_optics::colour::{
-    BRADFORD, Lab, Rgb, SpectralIntegrator, SrgbPipeline, Xyz, adapt_bradford, bradford_matrix,
-    cmf, cmf_table, d65_white, delta_e_2000, lab_to_xyz, linear_srgb_to_xyz, srgb_decode,
-    srgb_encode, srgb_to_xyz_matrix, xyz_to_lab, xyz_to_linear_srgb, xyz_to_srgb_matrix,
+    Lab, Rgb, SpectralIntegrator, SrgbPipeline, Xyz, adapt_bradford, bradford_matrix, cmf,
+    cmf_table, d65_white, delta_e_2000, lab_to_xyz, linear_srgb_to_xyz, srgb_decode, srgb_encode,
+    srgb_to_xyz_matrix, xyz_to_lab, xyz_to_linear_srgb, xyz_to_srgb_matrix,
 };
 
 fn grid_1nm() -> Vec<f64> {
@@ -393,7 +393,6 @@ fn bradford_adaptation() {
             assert!((v - id).abs() < 1e-14);
         }
     }
-    assert_eq!(BRADFORD[0][0], 0.8951);
     assert!(bradford_matrix(Xyz::new(0.0, 0.0, 0.0), d65).is_err());
 }
 
