@@ -1,8 +1,9 @@
 //! Files written by format 1.0 must keep decoding to the same table and the same id.
 //!
-//! `tests/golden/v1.glorylut` (f64) and `tests/golden/v1-f32.glorylut` were written once by
-//! `GLORY_REGEN_GOLDEN=1 cargo test -p glory-format --test golden`; never regenerate them to make
-//! a failing test pass — a failure here means old files (and caches keyed by old ids) break.
+//! `tests/golden/v1.glorylut` (f64) and `tests/golden/v1-f32.glorylut` were written once, by format
+//! 1.0 (`GLORY_REGEN_GOLDEN=1 cargo test -p glory-format --test it golden` rewrites them); never
+//! regenerate them to make a failing test pass — a failure here means old files (and caches keyed
+//! by old ids) break.
 
 use std::path::PathBuf;
 

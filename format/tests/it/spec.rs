@@ -2,7 +2,7 @@
 
 use glory_format::{DistributionSpec, IndexModel, Precision, TableKey};
 
-const SPEC: &str = include_str!("../SPEC.md");
+const SPEC: &str = include_str!("../../SPEC.md");
 
 /// The lines of the first fenced block after `marker`.
 fn block_after(marker: &str) -> Vec<&'static str> {

@@ -1,8 +1,8 @@
 //! Another language reads what Rust writes: `tests/read_with_python.py` implements SPEC.md with
 //! Python's `msgpack` and `zstandard` packages and checks a table against a JSON side file.
 //!
-//! The interpreter is `$GLORY_PYTHON` (default `python3`). Without the packages the test fails,
-//! unless `GLORY_SKIP_PYTHON=1`.
+//! The interpreter is found by `glory_testkit::python`: without one that imports both packages the
+//! test skips with one line, and fails under `GLORY_REQUIRE_ALL=1`.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -13,29 +13,6 @@ use glory_format::{
     synthetic,
 };
 use serde_json::json;
-
-fn python() -> Option<String> {
-    let py = std::env::var("GLORY_PYTHON").unwrap_or_else(|_| "python3".into());
-    let ok = Command::new(&py)
-        .args(["-c", "import msgpack, zstandard"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if ok {
-        return Some(py);
-    }
-    let msg = format!(
-        "{py} cannot import msgpack and zstandard: create a venv outside the repository \
-         (python3 -m venv /tmp/venv && /tmp/venv/bin/pip install msgpack zstandard) and set \
-         GLORY_PYTHON=/tmp/venv/bin/python, or set GLORY_SKIP_PYTHON=1 to skip this test"
-    );
-    if std::env::var("GLORY_SKIP_PYTHON").as_deref() == Ok("1") {
-        eprintln!("skipping: {msg}");
-        None
-    } else {
-        panic!("{msg}");
-    }
-}
 
 /// A synthetic table whose key exercises the canonical rules: a nested mixture with unsorted,
 /// unnormalised weights, log-normal modes and a non-ASCII, quoted engine version.
@@ -84,7 +61,9 @@ fn table(precision: Precision) -> Table {
 
 #[test]
 fn python_reads_what_rust_writes() {
-    let Some(py) = python() else { return };
+    let Some(py) = glory_testkit::python(&["msgpack", "zstandard"]) else {
+        return;
+    };
     let dir = std::env::temp_dir().join(format!("glory-format-python-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/read_with_python.py");
