@@ -31,4 +31,3 @@ pub fn table_json(t: &Table) -> serde_json::Value {
         "precision": t.precision.as_str(),
     })
 }
-

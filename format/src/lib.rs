@@ -22,10 +22,10 @@
 //! ```
 
 pub mod canonical;
-pub mod json;
 mod codec;
 mod grid;
 mod interp;
+pub mod json;
 mod key;
 pub mod synthetic;
 mod table;
