@@ -145,6 +145,29 @@ pub enum DecodeError {
     Invalid(#[from] ValidationError),
 }
 
+impl DecodeError {
+    /// The failure's name as SPEC.md §4 writes it in brackets: the variant's name (`"TooShort"`,
+    /// …, `"Invalid"`). Another reader's failures can be compared with these.
+    pub fn name(&self) -> &'static str {
+        match self {
+            DecodeError::TooShort { .. } => "TooShort",
+            DecodeError::BadMagic => "BadMagic",
+            DecodeError::UnsupportedVersion { .. } => "UnsupportedVersion",
+            DecodeError::BadHeader(_) => "BadHeader",
+            DecodeError::Truncated { .. } => "Truncated",
+            DecodeError::TrailingBytes { .. } => "TrailingBytes",
+            DecodeError::ChecksumMismatch => "ChecksumMismatch",
+            DecodeError::TooLarge { .. } => "TooLarge",
+            DecodeError::Decompress(_) => "Decompress",
+            DecodeError::BodyLength { .. } => "BodyLength",
+            DecodeError::Msgpack(_) => "Msgpack",
+            DecodeError::HeaderMismatch { .. } => "HeaderMismatch",
+            DecodeError::BlobLength { .. } => "BlobLength",
+            DecodeError::Invalid(_) => "Invalid",
+        }
+    }
+}
+
 /// Encodes a table. The table is validated first; with f32 precision every data array is
 /// rounded to nearest f32 (a value that overflows is an error, not an infinity).
 pub fn encode(table: &Table, options: &EncodeOptions) -> Result<Vec<u8>, EncodeError> {

@@ -104,6 +104,22 @@ pub enum ValidationError {
     },
 }
 
+impl ValidationError {
+    /// The variant's name (`"Key"`, `"IdMismatch"`, …), as SPEC.md §8 names each check.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ValidationError::Key(_) => "Key",
+            ValidationError::IdMismatch { .. } => "IdMismatch",
+            ValidationError::GridMismatch { .. } => "GridMismatch",
+            ValidationError::PrecisionMismatch { .. } => "PrecisionMismatch",
+            ValidationError::ToleranceMismatch { .. } => "ToleranceMismatch",
+            ValidationError::ArrayLength { .. } => "ArrayLength",
+            ValidationError::NonFinite { .. } => "NonFinite",
+            ValidationError::OutOfRange { .. } => "OutOfRange",
+        }
+    }
+}
+
 /// Slack allowed on the physical ranges, for round-off in the builder: ssa, g and dolp may
 /// exceed ±1 and cabs may go below 0 by this much (relative to cext for cabs).
 pub const RANGE_SLACK: f64 = 1e-6;

@@ -1,4 +1,6 @@
-//! glory-format's integration tests, one binary: each module was once its own test file.
+//! glory-format's integration tests, one binary. The first modules were once test files of their
+//! own; `common` holds what the others share, and the modules of corrupted variants (container,
+//! key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
 
 mod codec;
 mod corruption;
@@ -7,3 +9,8 @@ mod interp;
 mod key;
 mod python_reader;
 mod spec;
+
+mod common;
+mod container;
+mod key_rules;
+mod negative_zero;
