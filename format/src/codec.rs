@@ -6,9 +6,10 @@
 //! ```
 //!
 //! Decoding trusts nothing: it checks length, magic, major version, the checksum, and the
-//! declared sizes against [`DecodeLimits`] before it decompresses anything, decompresses into a
-//! buffer that grows with the data actually produced (never with a declared size), then checks
-//! the body's schema, array lengths and values. It does not panic on any input.
+//! declared sizes against [`DecodeLimits`] before it decompresses anything; it checks that the
+//! compressed bytes are exactly one zstd frame whose header states the body length, decompresses
+//! into a buffer that grows with the data actually produced (never with a declared size), then
+//! checks the body's schema, array lengths and values. It does not panic on any input.
 
 use std::borrow::Cow;
 use std::io::Read;
@@ -37,6 +38,8 @@ pub const FLAG_F32: u32 = 1;
 pub const ZSTD_WINDOW_LOG_MAX: u32 = 24;
 /// Default zstd level, chosen from the measurements in BENCHMARKS-format.md.
 pub const DEFAULT_ZSTD_LEVEL: i32 = 3;
+/// The first four bytes of a standard zstd frame (RFC 8878 §3.1.1: 0xFD2FB528, little-endian).
+pub const ZSTD_FRAME_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];
 
 /// How to encode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -125,7 +128,11 @@ pub enum DecodeError {
     },
     #[error("zstd decompression failed: {0}")]
     Decompress(std::io::Error),
-    #[error("body decompresses to {actual} bytes, the header declares {declared}")]
+    #[error("the body's zstd frame does not state its content size in its header")]
+    NoContentSize,
+    #[error("{extra} bytes follow the body's zstd frame: the body must be exactly one frame")]
+    DataAfterFrame { extra: u64 },
+    #[error("body is {actual} bytes (by its zstd frame), the header declares {declared}")]
     BodyLength { declared: u64, actual: u64 },
     #[error("body is not a valid MessagePack table: {0}")]
     Msgpack(#[from] rmp_serde::decode::Error),
@@ -159,6 +166,8 @@ impl DecodeError {
             DecodeError::ChecksumMismatch => "ChecksumMismatch",
             DecodeError::TooLarge { .. } => "TooLarge",
             DecodeError::Decompress(_) => "Decompress",
+            DecodeError::NoContentSize => "NoContentSize",
+            DecodeError::DataAfterFrame { .. } => "DataAfterFrame",
             DecodeError::BodyLength { .. } => "BodyLength",
             DecodeError::Msgpack(_) => "Msgpack",
             DecodeError::HeaderMismatch { .. } => "HeaderMismatch",
@@ -409,9 +418,48 @@ pub fn decode_with_limits(bytes: &[u8], limits: &DecodeLimits) -> Result<Table, 
     Ok(table)
 }
 
-/// Decompresses at most `declared` bytes; the buffer grows with the output, so a false
-/// declared length cannot make it allocate more than the data really holds (plus one read).
+/// Checks that `compressed` is exactly one standard zstd frame whose header states `declared` as
+/// its content size (SPEC.md §4 step 7), in this order: a frame header [`Decompress`], nothing
+/// after the frame [`DataAfterFrame`], a content size [`NoContentSize`] equal to `declared`
+/// [`BodyLength`]. Reads the frame and block headers only.
+///
+/// [`Decompress`]: DecodeError::Decompress
+/// [`DataAfterFrame`]: DecodeError::DataAfterFrame
+/// [`NoContentSize`]: DecodeError::NoContentSize
+/// [`BodyLength`]: DecodeError::BodyLength
+fn check_frame(compressed: &[u8], declared: u64) -> Result<(), DecodeError> {
+    let bad = |what: &str| {
+        DecodeError::Decompress(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            what.to_string(),
+        ))
+    };
+    if !compressed.starts_with(&ZSTD_FRAME_MAGIC) {
+        return Err(bad(
+            "the body does not start with a zstd frame (28 b5 2f fd)",
+        ));
+    }
+    let content_size = zstd::zstd_safe::get_frame_content_size(compressed)
+        .map_err(|_| bad("bad zstd frame header"))?;
+    let frame = zstd::zstd_safe::find_frame_compressed_size(compressed)
+        .map_err(|code| bad(zstd::zstd_safe::get_error_name(code)))?;
+    if frame < compressed.len() {
+        return Err(DecodeError::DataAfterFrame {
+            extra: (compressed.len() - frame) as u64,
+        });
+    }
+    match content_size {
+        None => Err(DecodeError::NoContentSize),
+        Some(actual) if actual != declared => Err(DecodeError::BodyLength { declared, actual }),
+        Some(_) => Ok(()),
+    }
+}
+
+/// Decompresses the body: [`check_frame`], then at most `declared` bytes; the buffer grows with
+/// the output, so a false declared length cannot make it allocate more than the data really
+/// holds (plus one read).
 fn decompress_bounded(compressed: &[u8], declared: u64) -> Result<Vec<u8>, DecodeError> {
+    check_frame(compressed, declared)?;
     let mut decoder =
         zstd::stream::read::Decoder::with_buffer(compressed).map_err(DecodeError::Decompress)?;
     decoder

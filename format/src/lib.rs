@@ -33,7 +33,8 @@ mod table;
 pub use codec::{
     CHECKSUM_LEN, DEFAULT_ZSTD_LEVEL, DecodeError, DecodeLimits, EncodeError, EncodeOptions,
     FLAG_F32, FORMAT_MAJOR, FORMAT_MINOR, HEADER_LEN, Header, MAGIC, MIN_FILE_LEN,
-    ZSTD_WINDOW_LOG_MAX, decode, decode_with_limits, encode, encode_unvalidated, read_header,
+    ZSTD_FRAME_MAGIC, ZSTD_WINDOW_LOG_MAX, decode, decode_with_limits, encode, encode_unvalidated,
+    read_header,
 };
 pub use grid::{Grid, GridError, MAX_GRID_POINTS};
 pub use interp::OutOfGrid;

@@ -1,6 +1,6 @@
 //! glory-format's integration tests, one binary. The first modules were once test files of their
 //! own; `common` holds what the others share, and the modules of corrupted variants (container,
-//! key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
+//! framing, key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
 
 mod codec;
 mod corruption;
@@ -12,5 +12,6 @@ mod spec;
 
 mod common;
 mod container;
+mod framing;
 mod key_rules;
 mod negative_zero;
