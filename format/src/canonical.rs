@@ -1,6 +1,6 @@
 //! The canonical byte form of a key: a restricted JSON that any language can reproduce.
 //!
-//! Rules (SPEC.md §5 is normative, this is its implementation):
+//! Rules (SPEC.md §7.2 is normative, this is its implementation):
 //! - objects: keys sorted by their UTF-8 bytes, no whitespace anywhere, `{"a":1,"b":2}`;
 //! - arrays: `[x,y]`, order kept;
 //! - strings: `"` and `\` escaped as `\"` and `\\`, U+0000..U+001F as `\u00xx` (lowercase hex),

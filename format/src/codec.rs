@@ -8,8 +8,9 @@
 //! Decoding trusts nothing: it checks length, magic, major version, the checksum, and the
 //! declared sizes against [`DecodeLimits`] before it decompresses anything; it checks that the
 //! compressed bytes are exactly one zstd frame whose header states the body length, decompresses
-//! into a buffer that grows with the data actually produced (never with a declared size), then
-//! checks the body's schema, array lengths and values. It does not panic on any input.
+//! into a buffer that grows with the data actually produced (never with a declared size), checks
+//! the body against its MessagePack schema (one map and nothing after it, SPEC.md §6.3), then
+//! array lengths and values. It does not panic on any input.
 
 use std::borrow::Cow;
 use std::io::Read;
@@ -17,6 +18,7 @@ use std::io::Read;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use crate::body_schema::{self, MAX_BODY_DEPTH};
 use crate::key::{Precision, TableId, TableKey};
 use crate::table::{Moments, Table, ValidationError};
 
@@ -136,6 +138,8 @@ pub enum DecodeError {
     BodyLength { declared: u64, actual: u64 },
     #[error("body is not a valid MessagePack table: {0}")]
     Msgpack(#[from] rmp_serde::decode::Error),
+    #[error("{extra} bytes follow the body's MessagePack map: the body must be exactly one map")]
+    DataAfterMap { extra: u64 },
     #[error("body {field} = {body} disagrees with the header's {header}")]
     HeaderMismatch {
         field: &'static str,
@@ -170,6 +174,7 @@ impl DecodeError {
             DecodeError::DataAfterFrame { .. } => "DataAfterFrame",
             DecodeError::BodyLength { .. } => "BodyLength",
             DecodeError::Msgpack(_) => "Msgpack",
+            DecodeError::DataAfterMap { .. } => "DataAfterMap",
             DecodeError::HeaderMismatch { .. } => "HeaderMismatch",
             DecodeError::BlobLength { .. } => "BlobLength",
             DecodeError::Invalid(_) => "Invalid",
@@ -361,8 +366,16 @@ pub fn decode_with_limits(bytes: &[u8], limits: &DecodeLimits) -> Result<Table, 
     let compressed = &bytes[start..bytes.len() - CHECKSUM_LEN];
     let raw = decompress_bounded(compressed, h.body_len)?;
 
+    let end = body_schema::check(&raw)
+        .map_err(|m| DecodeError::Msgpack(rmp_serde::decode::Error::Syntax(m)))?;
+    if end < raw.len() {
+        return Err(DecodeError::DataAfterMap {
+            extra: (raw.len() - end) as u64,
+        });
+    }
     let mut de = rmp_serde::Deserializer::from_read_ref(&raw);
-    de.set_max_depth(64);
+    // The schema check has bounded the nesting; this limit only backs it up.
+    de.set_max_depth(MAX_BODY_DEPTH + 8);
     let body = BodyIn::deserialize(&mut de)?;
 
     let precision = body.precision;
@@ -558,7 +571,7 @@ impl<'de: 'a, 'a> Deserialize<'de> for Blob<'a> {
     }
 }
 
-/// The body as written (SPEC.md §4). Field names are the MessagePack map keys.
+/// The body as written (SPEC.md §6). Field names are the MessagePack map keys.
 #[derive(Serialize)]
 struct BodyOut<'a> {
     format: &'static str,
@@ -582,7 +595,9 @@ struct BodyOut<'a> {
     error_estimate: f64,
 }
 
-/// The body as read: unknown fields (added by later minor versions) are ignored.
+/// The body as read (SPEC.md §6): every field is required except `moments.water_mass_g`; unknown
+/// fields (added by later minor versions) are ignored here, inside `moments` too, but never inside
+/// `key`.
 #[derive(Deserialize)]
 struct BodyIn<'a> {
     #[allow(dead_code)]

@@ -1,8 +1,11 @@
 //! The table key: everything that determines a table's contents, and the id derived from it.
 //!
 //! Two keys that describe the same request give the same [`TableKey::canonical_bytes`] and so the
-//! same [`TableId`]; the rules are in SPEC.md §5. The key holds plain numbers only: presets are
+//! same [`TableId`]; the rules are in SPEC.md §7.2. The key holds plain numbers only: presets are
 //! expanded and `start:stop:count` grids listed by the caller (see [`crate::Grid`]) before keying.
+//!
+//! A key has exactly the fields of SPEC.md §7.1: an unknown field anywhere in it is refused when
+//! deserialising (JSON or MessagePack), because the id could not account for it.
 
 use std::fmt;
 
@@ -13,6 +16,7 @@ use crate::canonical::Value;
 
 /// Everything a table depends on. Units are in the field names.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TableKey {
     /// The droplet size distribution, already expanded from any preset.
     pub distribution: DistributionSpec,
@@ -35,7 +39,7 @@ pub struct TableKey {
 /// A droplet number size distribution n(r), radii in µm. It need not be normalised: tables hold
 /// per-droplet averages, so only its shape matters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DistributionSpec {
     /// Hansen & Travis (1974, eq. 2.56) gamma distribution,
     /// n(r) ∝ r^((1 − 3 veff)/veff) · exp(−r / (reff · veff)), truncated to [rmin, rmax].
@@ -73,6 +77,7 @@ pub enum DistributionSpec {
 
 /// One log-normal mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LogNormalMode {
     pub weight: f64,
     pub rg_um: f64,
@@ -81,6 +86,7 @@ pub struct LogNormalMode {
 
 /// One component of a mixture.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MixtureComponent {
     pub weight: f64,
     pub distribution: DistributionSpec,
@@ -88,7 +94,7 @@ pub struct MixtureComponent {
 
 /// The droplets' complex refractive index, convention m = re + i·im with im ≥ 0 absorbing.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum IndexModel {
     /// The same index at every wavelength.
     Constant { re: f64, im: f64 },
@@ -214,7 +220,7 @@ impl TableKey {
         Ok(())
     }
 
-    /// The canonical bytes (SPEC.md §5): sorted-key JSON, no whitespace, numbers rounded to 12
+    /// The canonical bytes (SPEC.md §7.2): sorted-key JSON, no whitespace, numbers rounded to 12
     /// significant digits in `%.11e` form, mixture and log-normal weights normalised to sum 1
     /// and their entries sorted by their own canonical bytes.
     ///

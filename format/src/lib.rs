@@ -21,6 +21,7 @@
 //! assert!(back.p11_at(500.0, 90.0).is_ok());
 //! ```
 
+mod body_schema;
 pub mod canonical;
 mod codec;
 mod grid;
@@ -30,6 +31,7 @@ mod key;
 pub mod synthetic;
 mod table;
 
+pub use body_schema::MAX_BODY_DEPTH;
 pub use codec::{
     CHECKSUM_LEN, DEFAULT_ZSTD_LEVEL, DecodeError, DecodeLimits, EncodeError, EncodeOptions,
     FLAG_F32, FORMAT_MAJOR, FORMAT_MINOR, HEADER_LEN, Header, MAGIC, MIN_FILE_LEN,

@@ -6,7 +6,7 @@
 //! wavelength `i`, angle `j`, so each wavelength's phase function is one contiguous slice
 //! ([`Table::p11_row`]), the layout a renderer uploads as a 2-D texture.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::key::{KeyError, Precision, TableId, TableKey};
 
@@ -24,9 +24,18 @@ pub struct Moments {
     /// Mean volume (4/3)π⟨r³⟩, µm³.
     pub volume_um3: f64,
     /// Liquid water per droplet, g: the mean volume at 1 g/cm³ (`volume_um3 · 1e-12`). Added in
-    /// format 1.1; `None` when read from a 1.0 file.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// format 1.1; `None` when read from a 1.0 file. Absent or a number: a nil is refused.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present_number"
+    )]
     pub water_mass_g: Option<f64>,
+}
+
+/// An optional field that, when present, is a number (never nil).
+fn present_number<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    f64::deserialize(d).map(Some)
 }
 
 /// A lookup table. All cross-sections are averages over the size distribution, per droplet.

@@ -127,6 +127,8 @@ pub enum Msg {
     Bin(Vec<u8>),
     Arr(Vec<Msg>),
     Map(Vec<(Msg, Msg)>),
+    /// Bytes written as they are, for what the other variants do not spell.
+    Raw(Vec<u8>),
 }
 
 impl Msg {
@@ -279,6 +281,7 @@ impl Msg {
                     x.write(out);
                 }
             }
+            Msg::Raw(b) => out.extend(b),
         }
     }
 
@@ -297,6 +300,33 @@ impl Msg {
             .find(|(kk, _)| *kk == k)
             .map(|(_, v)| v)
             .unwrap_or_else(|| panic!("no key {key}"))
+    }
+
+    /// The value at a path of map keys, such as `["key", "index", "re"]`.
+    pub fn path(&mut self, keys: &[&str]) -> &mut Msg {
+        keys.iter().fold(self, |m, k| m.at(k))
+    }
+
+    /// Appends an entry (a key already there stays: that makes a duplicate).
+    pub fn push(&mut self, key: Msg, value: Msg) {
+        self.entries().push((key, value));
+    }
+
+    /// Removes the entry under `key`.
+    pub fn remove(&mut self, key: &str) {
+        let k = Msg::str(key);
+        let v = self.entries();
+        let n = v.len();
+        v.retain(|(kk, _)| *kk != k);
+        assert_eq!(v.len() + 1, n, "no key {key}");
+    }
+
+    /// The first element of an array.
+    pub fn first(&mut self) -> &mut Msg {
+        match self {
+            Msg::Arr(v) => &mut v[0],
+            other => panic!("not an array: {other:?}"),
+        }
     }
 }
 

@@ -1,6 +1,6 @@
-//! SPEC.md §4 step 7: the compressed bytes are exactly one standard zstd frame with its content
-//! size in its header. Other framings are refused with their own errors, and glory's encoder
-//! never writes them.
+//! SPEC.md §4 step 7 and §6.3: the compressed bytes are exactly one standard zstd frame with its
+//! content size in its header, and the body is exactly one MessagePack map. Other framings are
+//! refused with their own errors, and glory's encoder never writes them.
 
 use std::io::Write;
 
@@ -9,7 +9,9 @@ use glory_format::{
     encode, synthetic,
 };
 
-use crate::common::{Msg, Variant, assert_glory_classifies, raw_body, sample, variant, with_frame};
+use crate::common::{
+    Msg, Variant, assert_glory_classifies, raw_body, sample, variant, with_body, with_frame,
+};
 
 fn compress(raw: &[u8]) -> Vec<u8> {
     zstd::bulk::compress(raw, 3).unwrap()
@@ -158,6 +160,29 @@ pub fn variants() -> Vec<Variant> {
         with_frame(&b, &bad_sum, n),
         "Decompress",
     ));
+    // One map and nothing after it.
+    for (name, extra) in [
+        ("a nil after the map", vec![0xc0]),
+        ("a second map after the map", vec![0x80]),
+        ("the body twice", raw.clone()),
+    ] {
+        v.push(variant(
+            name,
+            with_body(&b, &[&raw[..], &extra].concat()),
+            "DataAfterMap",
+        ));
+    }
+    v.push(variant(
+        "a truncated map",
+        with_body(&b, &raw[..raw.len() - 1]),
+        "Msgpack",
+    ));
+    v.push(variant(
+        "an array, not a map",
+        with_body(&b, &Msg::Arr(vec![]).to_bytes()),
+        "Msgpack",
+    ));
+    v.push(variant("an empty body", with_body(&b, &[]), "Msgpack"));
     v
 }
 
@@ -175,6 +200,11 @@ fn the_new_errors_say_how_much_follows() {
     assert!(matches!(
         decode(&c),
         Err(DecodeError::DataAfterFrame { extra: 3 })
+    ));
+    let c = with_body(&b, &[&raw[..], &[0xc0, 0xc0]].concat());
+    assert!(matches!(
+        decode(&c),
+        Err(DecodeError::DataAfterMap { extra: 2 })
     ));
 }
 

@@ -233,6 +233,7 @@ pub fn variants() -> Vec<Variant> {
             "Invalid/Key",
         ),
         ("mixtures 20 deep", nested(20), "Invalid/Key"),
+        ("mixtures 21 deep", nested(21), "Msgpack"),
     ];
     for (name, d, class) in dists {
         add(name, class, &|k| k.distribution = d.clone());

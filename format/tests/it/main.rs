@@ -1,6 +1,6 @@
 //! glory-format's integration tests, one binary. The first modules were once test files of their
 //! own; `common` holds what the others share, and the modules of corrupted variants (container,
-//! framing, key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
+//! framing, body_rules, key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
 
 mod codec;
 mod corruption;
@@ -10,6 +10,7 @@ mod key;
 mod python_reader;
 mod spec;
 
+mod body_rules;
 mod common;
 mod container;
 mod framing;
