@@ -86,7 +86,7 @@ pub enum ValidationError {
     Key(#[from] KeyError),
     #[error("stored id {stored} is not the key's id {computed}")]
     IdMismatch { stored: TableId, computed: TableId },
-    #[error("{field} differs from the key's {field}")]
+    #[error("{field} is not bit for bit the key's {field}")]
     GridMismatch { field: &'static str },
     #[error("table precision {table:?} differs from the key's {key:?}")]
     PrecisionMismatch { table: Precision, key: Precision },
@@ -133,6 +133,11 @@ impl ValidationError {
 /// exceed ±1 and cabs may go below 0 by this much (relative to cext for cabs).
 pub const RANGE_SLACK: f64 = 1e-6;
 
+/// Grids are compared bit for bit (SPEC.md §8): `-0.0` is not `0.0` there.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 impl Table {
     /// Number of wavelengths.
     pub fn n_wavelengths(&self) -> usize {
@@ -156,7 +161,7 @@ impl Table {
         &self.dolp[i * n..(i + 1) * n]
     }
 
-    /// Checks the table: a valid key, id, grids, precision and tolerance equal to the key's,
+    /// Checks the table: a valid key, id, grids (bit for bit), precision and tolerance equal to the key's,
     /// array lengths matching the grids, every number finite, and physical ranges
     /// (cross-sections ≥ 0, ssa in [0, 1], g and dolp in [−1, 1], p11 ≥ 0, with [`RANGE_SLACK`]).
     pub fn validate(&self) -> Result<(), ValidationError> {
@@ -168,12 +173,12 @@ impl Table {
                 computed,
             });
         }
-        if self.wavelengths_nm != self.key.wavelengths_nm {
+        if !same_bits(&self.wavelengths_nm, &self.key.wavelengths_nm) {
             return Err(ValidationError::GridMismatch {
                 field: "wavelengths_nm",
             });
         }
-        if self.angles_deg != self.key.angles_deg {
+        if !same_bits(&self.angles_deg, &self.key.angles_deg) {
             return Err(ValidationError::GridMismatch {
                 field: "angles_deg",
             });

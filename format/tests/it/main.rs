@@ -1,6 +1,6 @@
 //! glory-format's integration tests, one binary. The first modules were once test files of their
 //! own; `common` holds what the others share, and the modules of corrupted variants (container,
-//! framing, body_rules, key_rules, negative_zero) each list files that glory must classify as SPEC.md says.
+//! framing, body_rules, key_rules, negative_zero, grids) each list files that glory must classify as SPEC.md says.
 
 mod codec;
 mod corruption;
@@ -14,5 +14,6 @@ mod body_rules;
 mod common;
 mod container;
 mod framing;
+mod grids;
 mod key_rules;
 mod negative_zero;
