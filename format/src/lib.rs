@@ -44,4 +44,4 @@ pub use key::{
     BadTableId, DistributionSpec, IndexModel, KEY_SCHEMA, KeyError, LogNormalMode,
     MAX_ENGINE_VERSION_LEN, MAX_MIXTURE_DEPTH, MixtureComponent, Precision, TableId, TableKey,
 };
-pub use table::{Moments, RANGE_SLACK, Table, ValidationError};
+pub use table::{Allowance, Moments, RANGE_SLACK, Table, ValidationError};

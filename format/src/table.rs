@@ -6,6 +6,8 @@
 //! wavelength `i`, angle `j`, so each wavelength's phase function is one contiguous slice
 //! ([`Table::p11_row`]), the layout a renderer uploads as a 2-D texture.
 
+use std::f64::consts::PI;
+
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::key::{KeyError, Precision, TableId, TableKey};
@@ -111,6 +113,15 @@ pub enum ValidationError {
         value: f64,
         range: &'static str,
     },
+    #[error(
+        "{field}[{index}] = {value} differs from its definition's {expected} by more than rounding"
+    )]
+    Definition {
+        field: &'static str,
+        index: usize,
+        value: f64,
+        expected: f64,
+    },
 }
 
 impl ValidationError {
@@ -125,6 +136,7 @@ impl ValidationError {
             ValidationError::ArrayLength { .. } => "ArrayLength",
             ValidationError::NonFinite { .. } => "NonFinite",
             ValidationError::OutOfRange { .. } => "OutOfRange",
+            ValidationError::Definition { .. } => "Definition",
         }
     }
 }
@@ -132,6 +144,61 @@ impl ValidationError {
 /// Slack allowed on the physical ranges, for round-off in the builder: ssa, g and dolp may
 /// exceed ±1 and cabs may go below 0 by this much (relative to cext for cabs).
 pub const RANGE_SLACK: f64 = 1e-6;
+
+/// How far a stored value may be from a definition that the values keep only to rounding
+/// (SPEC.md §8.1): a value `v` meant to equal `e` passes when `|v − e| ≤ relative · scale +
+/// absolute`, evaluated in f64 in that order on the stored values (f32 ones widened exactly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allowance {
+    /// Relative to the definition's scale.
+    pub relative: f64,
+    /// Absolute, in the quantity's unit.
+    pub absolute: f64,
+}
+
+/// 2⁻²²: twice the largest relative rounding (2⁻²³) that storing three values as f32 adds to a
+/// definition tying them, which leaves room for the f64 residual as well.
+const F32_RELATIVE: f64 = 2.384_185_791_015_625e-7;
+
+impl Allowance {
+    /// For f32 tables, either definition: 2⁻²² relative plus 2⁻¹⁴⁸ absolute (more than three
+    /// roundings of subnormal f32 values, up to 2⁻¹⁵⁰ each).
+    const F32: Allowance = Allowance {
+        relative: F32_RELATIVE,
+        absolute: 2.0 * f32::from_bits(1) as f64,
+    };
+
+    /// For `cabs_um2 = cext_um2 − csca_um2`, with scale `cext_um2`: 10⁻¹⁰ relative for f64
+    /// tables (glory's builder keeps it within about 10⁻¹⁴, its sums taken separately); for f32
+    /// tables 2⁻²² relative plus 2⁻¹⁴⁸ µm².
+    pub const fn cabs(precision: Precision) -> Allowance {
+        match precision {
+            Precision::F64 => Allowance {
+                relative: 1e-10,
+                absolute: 0.0,
+            },
+            Precision::F32 => Allowance::F32,
+        }
+    }
+
+    /// For `cback_um2_sr = csca_um2 · P11(180°) / 4π`, with scale the right-hand side: 10⁻⁹
+    /// relative for f64 tables (glory's builder keeps it within about 10⁻¹¹, P11(180°) being
+    /// interpolated from the angles it evaluates); for f32 tables 2⁻²² relative plus 2⁻¹⁴⁸.
+    pub const fn cback(precision: Precision) -> Allowance {
+        match precision {
+            Precision::F64 => Allowance {
+                relative: 1e-9,
+                absolute: 0.0,
+            },
+            Precision::F32 => Allowance::F32,
+        }
+    }
+
+    /// Whether `value` is within this allowance of `expected`, for a definition of scale `scale`.
+    pub fn admits(self, value: f64, expected: f64, scale: f64) -> bool {
+        (value - expected).abs() <= self.relative * scale + self.absolute
+    }
+}
 
 /// Grids are compared bit for bit (SPEC.md §8): `-0.0` is not `0.0` there.
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
@@ -161,9 +228,10 @@ impl Table {
         &self.dolp[i * n..(i + 1) * n]
     }
 
-    /// Checks the table: a valid key, id, grids (bit for bit), precision and tolerance equal to the key's,
-    /// array lengths matching the grids, every number finite, and physical ranges
-    /// (cross-sections ≥ 0, ssa in [0, 1], g and dolp in [−1, 1], p11 ≥ 0, with [`RANGE_SLACK`]).
+    /// Checks the table (SPEC.md §8): a valid key, id, grids (bit for bit), precision and
+    /// tolerance equal to the key's, array lengths matching the grids, every number finite,
+    /// physical ranges (cross-sections ≥ 0, ssa in [0, 1], g and dolp in [−1, 1], p11 ≥ 0, with
+    /// [`RANGE_SLACK`]), and cabs = cext − csca within [`Allowance::cabs`].
     pub fn validate(&self) -> Result<(), ValidationError> {
         self.key.validate()?;
         let computed = self.key.id();
@@ -257,6 +325,55 @@ impl Table {
         range("g", &self.g, |x| x.abs() <= 1.0 + s, "[-1, 1]")?;
         range("p11", &self.p11, |x| x >= 0.0, "[0, inf)")?;
         range("dolp", &self.dolp, |x| x.abs() <= 1.0 + s, "[-1, 1]")?;
+        let a = Allowance::cabs(self.precision);
+        for (index, ((&cabs, &cext), &csca)) in self
+            .cabs_um2
+            .iter()
+            .zip(&self.cext_um2)
+            .zip(&self.csca_um2)
+            .enumerate()
+        {
+            let expected = cext - csca;
+            if !a.admits(cabs, expected, cext) {
+                return Err(ValidationError::Definition {
+                    field: "cabs_um2",
+                    index,
+                    value: cabs,
+                    expected,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks `cback_um2_sr = csca_um2 · P11(180°) / 4π` within [`Allowance::cback`] where the
+    /// angle grid ends at 180° (SPEC.md §8.1). Not part of [`Table::validate`], and no reason to
+    /// refuse a file: format 1.0 did not require it (the golden files' backscatter was chosen by
+    /// hand), so a reader may report a table that fails it, not refuse it.
+    pub fn check_backscatter(&self) -> Result<(), ValidationError> {
+        let na = self.n_angles();
+        if self.angles_deg.last() != Some(&180.0) {
+            return Ok(());
+        }
+        let a = Allowance::cback(self.precision);
+        let rows = self.p11.chunks_exact(na);
+        for (index, ((&cback, &csca), row)) in self
+            .cback_um2_sr
+            .iter()
+            .zip(&self.csca_um2)
+            .zip(rows)
+            .enumerate()
+        {
+            let expected = csca * row[na - 1] / (4.0 * PI);
+            if !a.admits(cback, expected, expected) {
+                return Err(ValidationError::Definition {
+                    field: "cback_um2_sr",
+                    index,
+                    value: cback,
+                    expected,
+                });
+            }
+        }
         Ok(())
     }
 

@@ -357,11 +357,11 @@ fn nan_in_arrays_is_refused() {
 #[test]
 fn f32_overflow_is_an_encode_error() {
     let (mut t, _) = sample(Precision::F32);
-    t.cext_um2[1] = 1e300;
+    t.cback_um2_sr[1] = 1e300;
     assert!(matches!(
         encode(&t, &opts()),
         Err(EncodeError::F32Overflow {
-            field: "cext_um2",
+            field: "cback_um2_sr",
             index: 1,
             ..
         })

@@ -1,6 +1,6 @@
 //! glory-format's integration tests, one binary. The first modules were once test files of their
 //! own; `common` holds what the others share, and the modules of corrupted variants (container,
-//! framing, body_rules, key_rules, negative_zero, grids) each list files that glory must classify as SPEC.md says.
+//! framing, body_rules, key_rules, negative_zero, grids, definitions) each list files that glory must classify as SPEC.md says.
 
 mod codec;
 mod corruption;
@@ -13,6 +13,7 @@ mod spec;
 mod body_rules;
 mod common;
 mod container;
+mod definitions;
 mod framing;
 mod grids;
 mod key_rules;
