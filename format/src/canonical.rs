@@ -7,9 +7,10 @@
 //!   everything else written as raw UTF-8;
 //! - numbers: every number is an f64 rounded to 12 significant digits and printed as C's
 //!   `printf("%.11e")` prints it (`1.00000000000e+01`, `-2.50000000000e-03`): one digit, a point,
-//!   11 digits, `e`, a sign, at least two exponent digits. Zero of either sign prints as
-//!   `0.00000000000e+00`. Non-finite values (which a valid key never holds) print as the strings
-//!   `"NaN"`, `"Infinity"`, `"-Infinity"` so that the function is total.
+//!   11 digits, `e`, a sign, at least two exponent digits — except that zero of either sign prints
+//!   as `0.00000000000e+00`, where printf writes `-0.00000000000e+00` for −0 (so −0 and +0 give
+//!   one id, as they always have). Non-finite values (which a valid key never holds) print as the
+//!   strings `"NaN"`, `"Infinity"`, `"-Infinity"` so that the function is total.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -85,7 +86,7 @@ fn write_str(s: &str, out: &mut String) {
 /// Significant digits kept by the canonical number form.
 pub const SIGNIFICANT_DIGITS: usize = 12;
 
-/// Prints `x` rounded to 12 significant digits in C's `%.11e` form; see the module docs.
+/// Prints `x` rounded to 12 significant digits in C's `%.11e` form, −0 as 0; see the module docs.
 ///
 /// ```
 /// use glory_format::canonical::format_number;

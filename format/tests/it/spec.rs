@@ -60,3 +60,62 @@ fn hand_decoded_header_matches_the_golden_file() {
         "checksum excerpt"
     );
 }
+
+#[test]
+fn the_title_and_the_header_table_name_this_version() {
+    let version = format!(
+        "{}.{}",
+        glory_format::FORMAT_MAJOR,
+        glory_format::FORMAT_MINOR
+    );
+    assert!(SPEC.starts_with(&format!("# The glory LUT format, version {version}\n")));
+    assert!(SPEC.contains(&format!("| value in format {version} / meaning |")));
+    assert!(!SPEC.contains("format 1.0 value"));
+}
+
+/// Every failure the variants reach has its name in SPEC.md: §4's in brackets, §8's too.
+#[test]
+fn every_failure_the_tests_reach_is_named_in_the_spec() {
+    let lists = [
+        crate::container::variants(),
+        crate::framing::variants(),
+        crate::body_rules::variants(),
+        crate::key_rules::variants(),
+        crate::negative_zero::variants(),
+        crate::grids::variants(),
+        crate::definitions::variants(),
+    ];
+    let mut classes: Vec<&str> = lists.iter().flatten().map(|v| v.class).collect();
+    classes.sort_unstable();
+    classes.dedup();
+    for class in classes {
+        if class == "ok" {
+            continue;
+        }
+        let name = class.strip_prefix("Invalid/").unwrap_or(class);
+        assert!(
+            SPEC.contains(&format!("[`{name}`")) || SPEC.contains(&format!("`{name}`]")),
+            "SPEC.md does not name {name}"
+        );
+    }
+}
+
+#[test]
+fn the_spec_states_the_code_s_limits_and_allowances() {
+    use glory_format::{
+        Allowance, MAX_BODY_DEPTH, MAX_ENGINE_VERSION_LEN, MAX_MIXTURE_DEPTH, Precision,
+    };
+    assert_eq!(MAX_BODY_DEPTH, 64);
+    assert!(SPEC.contains("nest at most **64** levels deep"));
+    assert_eq!(MAX_MIXTURE_DEPTH, 8);
+    assert!(SPEC.contains("mixtures nest at\n  most 8 deep"));
+    assert_eq!(MAX_ENGINE_VERSION_LEN, 256);
+    assert!(SPEC.contains("`engine_version`: 1 to 256 bytes of UTF-8"));
+    assert!(SPEC.contains("| ε | 10⁻¹⁰ for cabs, 10⁻⁹ for cback | 2⁻²² ≈ 2.38·10⁻⁷ |"));
+    assert!(SPEC.contains("| δ | 0 | 2⁻¹⁴⁸ (≈ 2.8·10⁻⁴⁵) |"));
+    assert_eq!(Allowance::cabs(Precision::F64).relative, 1e-10);
+    assert_eq!(Allowance::cback(Precision::F64).relative, 1e-9);
+    assert_eq!(Allowance::cabs(Precision::F32).relative, 2f64.powi(-22));
+    assert_eq!(Allowance::cback(Precision::F32).absolute, 2f64.powi(-148));
+    assert!(SPEC.contains("904 of the 3 601 points of `0:180:3601`"));
+}
