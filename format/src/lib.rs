@@ -21,6 +21,7 @@
 //! assert!(back.p11_at(500.0, 90.0).is_ok());
 //! ```
 
+mod body_schema;
 pub mod canonical;
 mod codec;
 mod grid;
@@ -30,10 +31,12 @@ mod key;
 pub mod synthetic;
 mod table;
 
+pub use body_schema::MAX_BODY_DEPTH;
 pub use codec::{
     CHECKSUM_LEN, DEFAULT_ZSTD_LEVEL, DecodeError, DecodeLimits, EncodeError, EncodeOptions,
     FLAG_F32, FORMAT_MAJOR, FORMAT_MINOR, HEADER_LEN, Header, MAGIC, MIN_FILE_LEN,
-    ZSTD_WINDOW_LOG_MAX, decode, decode_with_limits, encode, encode_unvalidated, read_header,
+    ZSTD_FRAME_MAGIC, ZSTD_WINDOW_LOG_MAX, decode, decode_with_limits, encode, encode_unvalidated,
+    read_header,
 };
 pub use grid::{Grid, GridError, MAX_GRID_POINTS};
 pub use interp::OutOfGrid;
@@ -41,4 +44,4 @@ pub use key::{
     BadTableId, DistributionSpec, IndexModel, KEY_SCHEMA, KeyError, LogNormalMode,
     MAX_ENGINE_VERSION_LEN, MAX_MIXTURE_DEPTH, MixtureComponent, Precision, TableId, TableKey,
 };
-pub use table::{Moments, RANGE_SLACK, Table, ValidationError};
+pub use table::{Allowance, Moments, RANGE_SLACK, Table, ValidationError};
