@@ -102,6 +102,15 @@ mod tests {
 
     #[test]
     fn the_figure_has_both_panels_and_a_curve_per_wavelength() {
+        if glory_testkit::program(
+            "GLORY_CHART_FONT",
+            &crate::plot_font::FONT_PATHS,
+            "scripts/test.sh installs fonts-dejavu-core",
+        )
+        .is_none()
+        {
+            return;
+        }
         crate::plot_font::register().unwrap();
         let a: Vec<f64> = (0..=100).map(|k| 170.0 + 0.1 * k as f64).collect();
         let mut d = Droplets::constant(&[450.0, 550.0, 650.0], &a, 1.0, 300.0, 0.85);

@@ -6,6 +6,14 @@ use std::path::PathBuf;
 
 use plotters::style::FontStyle;
 
+/// Where Debian (and other distributions) put DejaVu Sans or Liberation Sans, in the order tried.
+pub const FONT_PATHS: [&str; 4] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+];
+
 /// Make a TrueType font available to plotters: `GLORY_CHART_FONT`, or DejaVu Sans / Liberation Sans
 /// where Debian puts them (package fonts-dejavu-core).
 pub fn register() -> Result<(), String> {
@@ -16,14 +24,7 @@ pub fn register() -> Result<(), String> {
         if let Ok(p) = std::env::var("GLORY_CHART_FONT") {
             candidates.push(p.into());
         }
-        for p in [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-        ] {
-            candidates.push(p.into());
-        }
+        candidates.extend(FONT_PATHS.iter().map(PathBuf::from));
         for p in &candidates {
             if let Ok(bytes) = std::fs::read(p) {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());

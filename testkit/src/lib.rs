@@ -30,7 +30,12 @@ pub fn missing<T>(what: &str, how: &str) -> Option<T> {
     if require_all() {
         panic!("{line} ({REQUIRE_ALL} is set, so a missing program is an error)");
     }
-    eprintln!("skipped: {line}");
+    // Straight to the process's stderr: the test harness captures `eprintln!` of passing tests,
+    // and a skip must be seen.
+    let _ = std::io::Write::write_all(
+        &mut std::io::stderr(),
+        format!("skipped: {line}\n").as_bytes(),
+    );
     None
 }
 

@@ -45,8 +45,21 @@ fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// Whether `glory chart` has a font for its text (skips the test with one line otherwise).
+fn have_font() -> bool {
+    glory_testkit::program(
+        "GLORY_CHART_FONT",
+        &glory_cli::plot_font::FONT_PATHS,
+        "scripts/test.sh installs fonts-dejavu-core",
+    )
+    .is_some()
+}
+
 #[test]
 fn speed_accuracy_quick_writes_its_csv_and_png() {
+    if !have_font() {
+        return;
+    }
     let dir = tmp("speed");
     let png = dir.join("speed-accuracy.png");
     let out = glory(&[
@@ -89,6 +102,9 @@ fn speed_accuracy_quick_writes_its_csv_and_png() {
 
 #[test]
 fn stability_quick_writes_its_csv_and_png() {
+    if !have_font() {
+        return;
+    }
     let dir = tmp("stability");
     let png = dir.join("stability.png");
     let out = glory(&["chart", "stability", "--quick", "-o", png.to_str().unwrap()]);
