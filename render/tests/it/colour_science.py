@@ -23,15 +23,12 @@ import json
 import sys
 import warnings
 
-try:
-    import numpy as np
+# The Rust test runs this only with an interpreter that imports numpy and colour-science.
+import numpy as np
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour
-except ImportError as exc:  # pragma: no cover - environment problem, reported to the Rust test
-    print(f"colour_science.py: cannot import colour-science: {exc}", file=sys.stderr)
-    sys.exit(3)
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import colour
 
 warnings.simplefilter("ignore")
 

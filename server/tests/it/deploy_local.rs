@@ -378,12 +378,7 @@ async fn replicas_racing_on_one_new_table_leave_exactly_one_stored_entry() {
         let http = d.http.clone();
         let body = body.clone();
         tasks.push(tokio::spawn(async move {
-            let r = http
-                .post(format!("{base}/v1/luts"))
-                .json(&body)
-                .send()
-                .await
-                .unwrap();
+            let r = crate::support::post_json(&http, &base, &body).await;
             (r.status().as_u16(), id_of(&r), r.bytes().await.unwrap())
         }));
     }

@@ -98,12 +98,7 @@ async fn real_tables_round_trip_with_the_cli_ids() {
             "/tolerance",
         ),
     ] {
-        let r = http
-            .post(format!("{base}/v1/luts"))
-            .json(&body)
-            .send()
-            .await
-            .unwrap();
+        let r = crate::support::post_json(&http, &base, &body).await;
         assert_eq!(r.status(), 422, "{body}");
         assert_eq!(r.headers()["content-type"], "application/problem+json");
         let p: Value = r.json().await.unwrap();

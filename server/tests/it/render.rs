@@ -154,12 +154,7 @@ async fn real_pictures_decode_change_with_the_sun_and_come_from_the_cache() {
         "index": "water",
         "tolerance": plan.table.tolerance.expect("a picture's table names its tolerance"),
     });
-    let r = http
-        .post(format!("{base}/v1/luts"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
+    let r = crate::support::post_json(&http, &base, &body).await;
     assert_eq!(r.status(), 200);
     let m = s.metrics().await;
     assert_eq!(

@@ -47,6 +47,15 @@ pub fn cost(nw: usize, na: usize) -> f64 {
     (nw * na) as f64 * SyntheticSource::RADII_X_TERMS
 }
 
+/// `POST {base}/v1/luts` with `body` as JSON, through `http`.
+pub async fn post_json(http: &reqwest::Client, base: &str, body: &Value) -> reqwest::Response {
+    http.post(format!("{base}/v1/luts"))
+        .json(body)
+        .send()
+        .await
+        .unwrap()
+}
+
 impl TestServer {
     /// Starts a server on `store` with the synthetic source at `seconds_per_unit`, after
     /// `tweak` has adjusted the configuration.
