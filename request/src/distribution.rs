@@ -7,6 +7,7 @@ use glory_optics::distribution::{Distribution, LogNormalMode, TruncatedDistribut
 use glory_optics::species::{DefaultDistribution, Species};
 
 use crate::field_error::{FieldError, field_err};
+use crate::number::short_numbers;
 
 /// The distribution forms a request may use, for error messages.
 pub const DIST_ALLOWED: &str = "gamma:reff_um=R,veff=V[,rmin_um=A,rmax_um=B] | gamma:rc_um=R,alpha=A | \
@@ -17,6 +18,9 @@ mono:r_um=R | preset:NAME (dust, smoke, black_carbon, sulfate, sea_salt, fog, cl
 /// number (and r²-moment) the default truncation may drop.
 pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldError> {
     let bad = |m: String| field_err("/distribution", m, Some(DIST_ALLOWED));
+    // Optics prints the ends of its ranges in full (f64::MAX is 309 digits); a message prints
+    // them short.
+    let optics = |e: glory_optics::OpticsError| bad(short_numbers(&e.to_string()));
     let s = s.trim();
     if s.starts_with('@') {
         // `@FILE.json` is the command line's spelling for a distribution kept in a file: the CLI
@@ -31,12 +35,12 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
         .ok_or_else(|| bad(format!("{s:?} has no KIND:")))?;
     let kind = kind.trim().to_ascii_lowercase();
     if kind == "preset" {
-        let species = Species::from_name(params.trim()).map_err(|e| bad(e.to_string()))?;
+        let species = Species::from_name(params.trim()).map_err(optics)?;
         let (lo, hi) = species.radius_range_um();
         let (d, (dlo, dhi)) = match species.default_distribution() {
             DefaultDistribution::Gamma { reff_um, veff } => {
-                let d = Distribution::gamma_eff(reff_um, veff).map_err(|e| bad(e.to_string()))?;
-                let range = d.default_range(tail).map_err(|e| bad(e.to_string()))?;
+                let d = Distribution::gamma_eff(reff_um, veff).map_err(optics)?;
+                let range = d.default_range(tail).map_err(optics)?;
                 (
                     DistributionSpec::Gamma {
                         reff_um,
@@ -48,8 +52,8 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
                 )
             }
             DefaultDistribution::LogNormal { rg_um, sigma_g } => {
-                let d = Distribution::log_normal(rg_um, sigma_g).map_err(|e| bad(e.to_string()))?;
-                let range = d.default_range(tail).map_err(|e| bad(e.to_string()))?;
+                let d = Distribution::log_normal(rg_um, sigma_g).map_err(optics)?;
+                let range = d.default_range(tail).map_err(optics)?;
                 let modes = vec![glory_format::LogNormalMode {
                     weight: 1.0,
                     rg_um,
@@ -114,7 +118,7 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
                     ));
                 }
             };
-            let d = Distribution::gamma_eff(reff, veff).map_err(|e| bad(e.to_string()))?;
+            let d = Distribution::gamma_eff(reff, veff).map_err(optics)?;
             (
                 d,
                 Box::new(move |lo, hi| DistributionSpec::Gamma {
@@ -131,8 +135,7 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
             else {
                 return Err(bad("modgamma needs rc_um, alpha and gamma".into()));
             };
-            let d =
-                Distribution::modified_gamma(rc, alpha, gamma).map_err(|e| bad(e.to_string()))?;
+            let d = Distribution::modified_gamma(rc, alpha, gamma).map_err(optics)?;
             (
                 d,
                 Box::new(move |lo, hi| DistributionSpec::ModifiedGamma {
@@ -164,7 +167,7 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
                     ));
                 }
             };
-            let d = Distribution::log_normal(rg, sigma).map_err(|e| bad(e.to_string()))?;
+            let d = Distribution::log_normal(rg, sigma).map_err(optics)?;
             let modes = vec![glory_format::LogNormalMode {
                 weight: 1.0,
                 rg_um: rg,
@@ -183,7 +186,7 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
             let Some(r) = take("r_um") else {
                 return Err(bad("mono needs r_um".into()));
             };
-            Distribution::mono(r).map_err(|e| bad(e.to_string()))?;
+            Distribution::mono(r).map_err(optics)?;
             if let Some(k) = kv.keys().next() {
                 return Err(bad(format!("unknown parameter {k} for mono")));
             }
@@ -198,7 +201,7 @@ pub fn parse_distribution(s: &str, tail: f64) -> Result<DistributionSpec, FieldE
     let (lo, hi) = match (rmin, rmax) {
         (Some(a), Some(b)) => (a, b),
         (a, b) => {
-            let (dlo, dhi) = dist.default_range(tail).map_err(|e| bad(e.to_string()))?;
+            let (dlo, dhi) = dist.default_range(tail).map_err(optics)?;
             (a.unwrap_or(dlo), b.unwrap_or(dhi))
         }
     };

@@ -34,16 +34,19 @@
 //! ```
 //!
 //! Modules: [`table`] (the request, its key, the build and the file-format table), [`distribution`]
-//! (distribution strings), [`body`] (a JSON request body field by field), [`field_error`].
+//! (distribution strings), [`body`] (a JSON request body field by field), [`field_error`],
+//! [`number`] (numbers in messages, printed short).
 
 pub mod body;
 pub mod distribution;
 pub mod field_error;
+pub mod number;
 pub mod table;
 
-pub use body::BODY_FIELDS;
+pub use body::{BODY_FIELDS, BodyError, parse_json};
 pub use distribution::{parse_distribution, truncated};
 pub use field_error::FieldError;
+pub use number::{short, short_numbers};
 pub use table::{
     DEFAULT_TEMPERATURE_C, StrOr, TAIL_SHARE, TablePlan, TableSpec, build, parse_complex, prepare,
     prepare_key, to_format,

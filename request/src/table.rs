@@ -15,6 +15,7 @@ use serde::Deserialize;
 
 use crate::distribution::{DIST_ALLOWED, parse_distribution, truncated};
 use crate::field_error::{FieldError, field_err};
+use crate::number::{short, short_numbers};
 
 /// Share of the tolerance allowed to the truncated tails of a distribution when its range is not
 /// given: the tails then carry less than `tolerance × TAIL_SHARE` of the number and of the r²-weighted
@@ -74,11 +75,11 @@ pub fn prepare(spec: &TableSpec) -> Result<TablePlan, FieldError> {
     if !(polydisperse::TOLERANCE_MIN..=polydisperse::TOLERANCE_MAX).contains(&tolerance) {
         return Err(field_err(
             "/tolerance",
-            format!("{tolerance} is out of range"),
+            format!("{} is out of range", short(tolerance)),
             Some(&format!(
-                "{:e} to {}",
-                polydisperse::TOLERANCE_MIN,
-                polydisperse::TOLERANCE_MAX
+                "{} to {}",
+                short(polydisperse::TOLERANCE_MIN),
+                short(polydisperse::TOLERANCE_MAX)
             )),
         ));
     }
@@ -86,7 +87,7 @@ pub fn prepare(spec: &TableSpec) -> Result<TablePlan, FieldError> {
     if !(1.0..=3.0).contains(&medium_index) {
         return Err(field_err(
             "/medium_index",
-            format!("{medium_index} is out of range"),
+            format!("{} is out of range", short(medium_index)),
             Some("1 to 3"),
         ));
     }
@@ -129,11 +130,16 @@ pub fn prepare_key(key: TableKey) -> Result<TablePlan, FieldError> {
         let glory_format::KeyError::Invalid { field, reason } = &e;
         // "index.im" → "/index/im", "distribution.modes[0].rg_um" → "/distribution/modes/0/rg_um".
         let pointer = format!("/{}", field.replace(['.', '['], "/").replace(']', ""));
-        field_err(&pointer, reason.clone(), None)
+        field_err(&pointer, short_numbers(reason), None)
     })?;
     let request = TableRequest {
-        distribution: truncated(&key.distribution)
-            .map_err(|e| field_err("/distribution", e.to_string(), Some(DIST_ALLOWED)))?,
+        distribution: truncated(&key.distribution).map_err(|e| {
+            field_err(
+                "/distribution",
+                short_numbers(&e.to_string()),
+                Some(DIST_ALLOWED),
+            )
+        })?,
         wavelengths_nm: key.wavelengths_nm.clone(),
         index: match key.index {
             IndexModel::Constant { re, im } => {
@@ -167,7 +173,7 @@ pub fn prepare_key(key: TableKey) -> Result<TablePlan, FieldError> {
             } => "/angles_deg",
             _ => "",
         };
-        field_err(pointer, e.to_string(), None)
+        field_err(pointer, short_numbers(&e.to_string()), None)
     })?;
     let id = key.id();
     Ok(TablePlan {
@@ -227,7 +233,13 @@ fn grid(
 ) -> Result<Vec<f64>, FieldError> {
     let values = match v {
         StrOr::Str(s) => Grid::parse(s)
-            .map_err(|e| field_err(pointer, e.to_string(), Some("START:STOP:COUNT or A,B,C")))?
+            .map_err(|e| {
+                field_err(
+                    pointer,
+                    short_numbers(&e.to_string()),
+                    Some("START:STOP:COUNT or A,B,C"),
+                )
+            })?
             .expand(),
         StrOr::Value(list) => list.clone(),
     };
@@ -238,7 +250,7 @@ fn grid(
         if !(lo..=hi).contains(&x) {
             return Err(field_err(
                 pointer,
-                format!("{x} is out of range"),
+                format!("{} is out of range", short(x)),
                 Some(allowed),
             ));
         }
@@ -259,31 +271,34 @@ fn index_model(
 ) -> Result<IndexModel, FieldError> {
     let t_range = format!(
         "{} to {} °C",
-        glory_optics::water::LIQUID_T_MIN_C,
-        glory_optics::water::LIQUID_T_MAX_C
+        short(glory_optics::water::LIQUID_T_MIN_C),
+        short(glory_optics::water::LIQUID_T_MAX_C)
     );
-    let check_t = |t: f64| {
+    let check_t = |t: f64, pointer: &str| {
         if (glory_optics::water::LIQUID_T_MIN_C..=glory_optics::water::LIQUID_T_MAX_C).contains(&t)
         {
             Ok(t)
         } else {
             Err(field_err(
-                "/temperature_c",
-                format!("{t} is out of range"),
+                pointer,
+                format!("{} is out of range", short(t)),
                 Some(&t_range),
             ))
         }
     };
     match v {
         StrOr::Str(s) if s.trim().eq_ignore_ascii_case("water") => Ok(IndexModel::Water {
-            temperature_c: check_t(temperature_c.unwrap_or(DEFAULT_TEMPERATURE_C))?,
+            temperature_c: check_t(
+                temperature_c.unwrap_or(DEFAULT_TEMPERATURE_C),
+                "/temperature_c",
+            )?,
         }),
         StrOr::Str(s) => {
             if temperature_c.is_some() {
                 return Err(field_err(
                     "/temperature_c",
                     "only meaningful with index = water",
-                    None,
+                    Some("temperature_c with index \"water\" only"),
                 ));
             }
             let m = parse_complex(s).ok_or_else(|| {
@@ -295,10 +310,36 @@ fn index_model(
             })?;
             Ok(IndexModel::Constant { re: m.re, im: m.im })
         }
-        StrOr::Value(IndexModel::Water { temperature_c }) => Ok(IndexModel::Water {
-            temperature_c: check_t(*temperature_c)?,
-        }),
-        StrOr::Value(c) => Ok(c.clone()),
+        // A structured index carries its own temperature (or none): a second one beside it would
+        // be ignored, so it is refused rather than silently dropped.
+        StrOr::Value(IndexModel::Water { temperature_c: t }) => {
+            if let Some(top) = temperature_c {
+                return Err(field_err(
+                    "/temperature_c",
+                    format!(
+                        "{} °C conflicts with the index's own temperature_c ({} °C); give the temperature once",
+                        short(top),
+                        short(*t)
+                    ),
+                    Some(
+                        "temperature_c with index \"water\", or the index's own temperature_c alone",
+                    ),
+                ));
+            }
+            Ok(IndexModel::Water {
+                temperature_c: check_t(*t, "/index/temperature_c")?,
+            })
+        }
+        StrOr::Value(c @ IndexModel::Constant { .. }) => {
+            if temperature_c.is_some() {
+                return Err(field_err(
+                    "/temperature_c",
+                    "only meaningful with index = water",
+                    Some("temperature_c with index \"water\" only"),
+                ));
+            }
+            Ok(c.clone())
+        }
     }
 }
 
@@ -450,5 +491,80 @@ mod tests {
             let e = prepare(&s).unwrap_err();
             assert_eq!(e.pointer, pointer, "{e}");
         }
+    }
+
+    #[test]
+    fn a_second_temperature_beside_a_structured_index_is_refused() {
+        let mut s = spec("gamma:reff_um=10,veff=0.1", "550", "180", "water");
+        s.index = StrOr::Value(IndexModel::Water {
+            temperature_c: 20.0,
+        });
+        assert_eq!(
+            prepare(&s).unwrap().key.index,
+            IndexModel::Water {
+                temperature_c: 20.0
+            }
+        );
+        s.temperature_c = Some(10.0);
+        let e = prepare(&s).unwrap_err();
+        assert_eq!(e.pointer, "/temperature_c");
+        assert!(
+            e.message.contains("20 °C") && e.message.contains("10 °C"),
+            "{e}"
+        );
+        assert!(e.allowed.is_some());
+        s.index = StrOr::Value(IndexModel::Constant { re: 1.33, im: 0.0 });
+        assert_eq!(prepare(&s).unwrap_err().pointer, "/temperature_c");
+        // The index's own temperature is checked where it is.
+        s.temperature_c = None;
+        s.index = StrOr::Value(IndexModel::Water {
+            temperature_c: 500.0,
+        });
+        assert_eq!(prepare(&s).unwrap_err().pointer, "/index/temperature_c");
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        let base = || spec("gamma:reff_um=10,veff=0.1", "550", "180", "water");
+        let mut cases = Vec::new();
+        let mut s = base();
+        s.tolerance = Some(1e308);
+        cases.push((s, "/tolerance"));
+        let mut s = base();
+        s.medium_index = Some(1e308);
+        cases.push((s, "/medium_index"));
+        let mut s = base();
+        s.wavelengths_nm = StrOr::Value(vec![1e308]);
+        cases.push((s, "/wavelengths_nm"));
+        let mut s = base();
+        s.temperature_c = Some(-1e300);
+        cases.push((s, "/temperature_c"));
+        cases.push((
+            spec("gamma:reff_um=1e300,veff=0.1", "550", "180", "water"),
+            "/distribution",
+        ));
+        let mut s = base();
+        s.distribution = StrOr::Value(DistributionSpec::Gamma {
+            reff_um: 1e300,
+            veff: 0.1,
+            rmin_um: 1.0,
+            rmax_um: 1e301,
+        });
+        cases.push((s, "/distribution"));
+        let mut s = base();
+        s.distribution = StrOr::Value(DistributionSpec::Mono { r_um: -1e300 });
+        cases.push((s, "/distribution/r_um"));
+        for (s, pointer) in cases {
+            let e = prepare(&s).unwrap_err();
+            assert_eq!(e.pointer, pointer, "{e}");
+            assert!(
+                e.message.len() < 200 && !e.to_string().contains("0000000000"),
+                "{pointer}: {e}"
+            );
+        }
+        let mut s = base();
+        s.tolerance = Some(0.0);
+        let e = prepare(&s).unwrap_err();
+        assert_eq!(e.allowed.as_deref(), Some("1e-6 to 0.1"));
     }
 }

@@ -44,18 +44,22 @@ pub async fn create(
             return p.instance("/v1/luts").into_response();
         }
     };
-    let value: serde_json::Value = match serde_json::from_slice(&body) {
+    // Read with every key at most once: serde_json alone would keep the last of two.
+    let value = match glory_request::parse_json(&body) {
         Ok(v) => v,
-        Err(e) => {
+        Err(glory_request::BodyError::NotJson(e)) => {
             return Problem::new(
                 StatusCode::BAD_REQUEST,
                 kinds::INVALID_BODY,
                 "The body is not JSON",
             )
-            .detail(e.to_string())
+            .detail(e)
             .pointer("")
             .instance("/v1/luts")
             .into_response();
+        }
+        Err(glory_request::BodyError::Field(e)) => {
+            return Problem::field(&e).instance("/v1/luts").into_response();
         }
     };
     let prepared = match glory_request::TableSpec::from_body(&value)
