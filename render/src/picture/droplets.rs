@@ -3,9 +3,10 @@
 //! period; the wavelengths and the radius tolerance from the colour target, unless the request
 //! gives them.
 
-use glory_request::{FieldError, StrOr, TableSpec};
+use glory_optics::polydisperse::{TOLERANCE_MAX, TOLERANCE_MIN};
+use glory_request::{FieldError, StrOr, TableSpec, short_numbers};
 
-use super::{DEFAULT_TOLERANCE, PictureSpec, err};
+use super::{DEFAULT_TOLERANCE, PictureSpec, err, in_range};
 use crate::Scene;
 use crate::presets::Preset;
 
@@ -48,6 +49,11 @@ pub(super) fn tables(
             Some(d)
         }
     };
+    // The tolerance first: the distribution's default truncation below depends on it, and a
+    // tolerance out of range would be blamed on the distribution.
+    if let Some(t) = spec.tolerance {
+        in_range("/tolerance", t, TOLERANCE_MIN, TOLERANCE_MAX, "")?;
+    }
     // The table is sized to the scene (angles always; wavelengths and tolerance unless given).
     // The largest droplet of either region sets the finest ring period.
     let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE);
@@ -72,9 +78,10 @@ pub(super) fn tables(
                 return Err(err(
                     "/wavelengths_nm",
                     format!("{wl_str:?} leaves the visible"),
-                    "wavelengths within 380 to 780 nm",
+                    WAVELENGTHS_ALLOWED,
                 ));
             }
+            forms_a_white(scene, &wavelengths_nm, wl_str)?;
             wavelengths_nm
         }
     };
@@ -103,6 +110,39 @@ pub(super) fn tables(
     })
 }
 
+/// What a picture's own wavelength grid must be.
+const WAVELENGTHS_ALLOWED: &str = "wavelengths within 380 to 780 nm (START:STOP:COUNT or A,B,C) \
+     that sample the visible closely enough for the sunlight to form a white, e.g. 450,550,650 or \
+     380:780:21 (two far apart, such as 400,700, or all of one colour, such as 550,560, do not)";
+
+/// Checks that the sunlight sampled on `wavelengths_nm` forms a white, as the renderer's colours
+/// need: they are relative to the sunlight at the fog's top, adapted to D65 by Bradford, which
+/// needs three positive cone responses of that white. Without this check a grid such as 550,560
+/// is refused by the renderer only after its table has been built.
+fn forms_a_white(scene: &Scene, wavelengths_nm: &[f64], written: &str) -> Result<(), FieldError> {
+    let refuse = |e: crate::RenderError| {
+        // Optics names the quantity and its value, then a range of 300-digit ends that says no
+        // more than "positive".
+        let why = match e.0.split_once(" is outside the allowed range") {
+            Some((what, _)) => format!("{what}, which must be positive"),
+            None => e.0.clone(),
+        };
+        err(
+            "/wavelengths_nm",
+            format!(
+                "{written:?} cannot form the sunlight's white, which the picture's colours are \
+                 relative to: {}; sample the visible more closely, from blue to red",
+                short_numbers(&why)
+            ),
+            WAVELENGTHS_ALLOWED,
+        )
+    };
+    // The white and the matrix the renderer builds from it (`PreparedScene`).
+    let white = crate::light::sun_at_fog(scene, wavelengths_nm).map_err(refuse)?;
+    crate::colour::ToRgb::new(wavelengths_nm, &white).map_err(refuse)?;
+    Ok(())
+}
+
 /// The largest radius of a distribution written as a string, µm (its truncation with the tails the
 /// tolerance allows); errors point at `pointer`.
 fn largest_radius_um(distribution: &str, pointer: &str, tolerance: f64) -> Result<f64, FieldError> {
@@ -115,7 +155,7 @@ fn largest_radius_um(distribution: &str, pointer: &str, tolerance: f64) -> Resul
         .map_err(|e| {
             err(
                 pointer,
-                e.to_string(),
+                short_numbers(&e.to_string()),
                 "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
             )
         })?

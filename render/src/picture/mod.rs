@@ -20,7 +20,7 @@
 //! assert!(p.canonical_query().starts_with("preset=fog&"));
 //! ```
 
-use glory_request::{FieldError, StrOr, TableSpec};
+use glory_request::{FieldError, StrOr, TableSpec, short, short_numbers};
 use serde::Deserialize;
 
 use crate::Scene;
@@ -189,8 +189,8 @@ pub(crate) fn in_range(
     } else {
         Err(err(
             pointer,
-            format!("{v} is out of range"),
-            &format!("{lo} to {hi}{unit}"),
+            format!("{} is out of range", short(v)),
+            &format!("{} to {}{unit}", short(lo), short(hi)),
         ))
     }
 }
@@ -213,7 +213,7 @@ pub fn plan(spec: &PictureSpec) -> Result<PicturePlan, FieldError> {
     let (exposure, bits) = camera::apply(spec, &mut scene)?;
     scene
         .validate()
-        .map_err(|e| err("", e.0, "the preset's own ranges"))?;
+        .map_err(|e| err("", short_numbers(&e.0), "the preset's own ranges"))?;
     let t = droplets::tables(spec, preset, &scene)?;
     Ok(PicturePlan {
         preset,
@@ -343,5 +343,40 @@ mod tests {
         // The full table's grid stays at 0.05°.
         let full = angles_for(&p.scene);
         assert!(full.windows(2).all(|w| w[1] - w[0] <= 0.05 + 1e-12));
+    }
+
+    #[test]
+    fn a_grid_that_cannot_form_a_white_is_refused_before_any_table() {
+        for wl in [
+            "550,560",
+            "550",
+            "440,660",
+            "400,700",
+            "380:780:3",
+            "380:480:5",
+        ] {
+            let e = plan(&query(&[("wavelengths_nm", wl)])).unwrap_err();
+            assert_eq!(e.pointer, "/wavelengths_nm", "{wl}: {e}");
+            assert!(e.message.contains("white"), "{wl}: {e}");
+            assert!(e.allowed.as_deref().unwrap().contains("380 to 780"), "{e}");
+            assert!(!e.to_string().contains("0000000000"), "{e}");
+        }
+        for wl in ["450,550,650", "380:780:21", "400:700:7"] {
+            for elevation in ["5", "15", "89.5"] {
+                let q = [("wavelengths_nm", wl), ("sun_elevation_deg", elevation)];
+                assert!(plan(&query(&q)).is_ok(), "{q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_tolerance_out_of_range_is_blamed_on_the_tolerance() {
+        for t in ["0", "-1", "0.5", "1e308", "NaN"] {
+            let e = plan(&query(&[("tolerance", t)])).unwrap_err();
+            assert_eq!(e.pointer, "/tolerance", "{t}: {e}");
+            assert_eq!(e.allowed.as_deref(), Some("1e-6 to 0.1"), "{t}");
+            assert!(e.message.len() < 40, "{e}");
+        }
+        assert!(plan(&query(&[("tolerance", "0.03")])).is_ok());
     }
 }

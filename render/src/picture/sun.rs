@@ -2,7 +2,7 @@
 //! time by the NOAA solar-position algorithm (`sun_position`); and its spectrum.
 
 use glory_optics::solar::SolarSpectrum;
-use glory_request::FieldError;
+use glory_request::{FieldError, short_numbers};
 
 use super::{PictureSpec, err, in_range};
 use crate::Scene;
@@ -42,11 +42,20 @@ pub(super) fn apply(
                     "local_time with place, or sun_elevation_deg and sun_azimuth_deg",
                 ));
             }
-            let t = LocalTime::parse(t)
-                .map_err(|e| err("/local_time", e.0, "YYYY-MM-DDTHH:MM[:SS]+HH:MM"))?;
+            let t = LocalTime::parse(t).map_err(|e| {
+                err(
+                    "/local_time",
+                    short_numbers(&e.0),
+                    "YYYY-MM-DDTHH:MM[:SS]+HH:MM",
+                )
+            })?;
             let place = match place {
                 Some(p) => Place::parse(p).map_err(|e| {
-                    err("/place", e.0, "LAT,LON in degrees, -90 to 90, -180 to 180")
+                    err(
+                        "/place",
+                        short_numbers(&e.0),
+                        "LAT,LON in degrees, -90 to 90, -180 to 180",
+                    )
                 })?,
                 None => preset.place.ok_or_else(|| {
                     err(
