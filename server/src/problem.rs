@@ -11,6 +11,8 @@ use axum::http::{HeaderValue, Response, StatusCode, header};
 use axum::response::IntoResponse;
 use serde::Serialize;
 
+use glory_request::short_numbers;
+
 use crate::source::FieldError;
 
 /// The media type of every error body.
@@ -90,16 +92,21 @@ impl Problem {
         )
     }
 
-    /// 422 for a bad request field.
+    /// 422 for a bad request field. Numbers are printed short whoever wrote the message (the
+    /// request layer does already; a source of tables may not).
     pub fn field(e: &FieldError) -> Problem {
         let mut p = Problem::new(
             StatusCode::UNPROCESSABLE_ENTITY,
             kinds::INVALID_FIELD,
             "A request field is missing or out of range",
         )
-        .detail(format!("{}: {}", display_pointer(&e.pointer), e.message));
+        .detail(short_numbers(&format!(
+            "{}: {}",
+            display_pointer(&e.pointer),
+            e.message
+        )));
         p.pointer = Some(e.pointer.clone());
-        p.allowed = e.allowed.clone();
+        p.allowed = e.allowed.as_deref().map(short_numbers);
         p
     }
 

@@ -203,7 +203,7 @@ pub(crate) fn failure_problem(f: &Failure, instance: &str) -> Problem {
                 kinds::COMPUTE_FAILED,
                 "The table could not be computed",
             )
-            .detail(e.message.clone())
+            .detail(glory_request::short_numbers(&e.message))
             .instance(instance);
             p.pointer = Some(e.pointer.clone().unwrap_or_default());
             p

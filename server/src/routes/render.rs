@@ -169,7 +169,7 @@ async fn render(
                 RENDER_FAILED,
                 "The picture could not be rendered",
             )
-            .detail(e.to_string())
+            .detail(glory_request::short_numbers(&e.to_string()))
             .pointer(""))
         }
         Err(join) => {

@@ -172,3 +172,71 @@ async fn long_requests_become_jobs_that_finish() {
         want
     );
 }
+
+/// The request layer's problems over HTTP: numbers printed short (never 309 digits), a
+/// temperature given twice refused where it was given, and no form the server refuses offered.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn field_problems_print_numbers_short_and_offer_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (base, _stop) = start(dir.path(), 2.0).await;
+    let http = reqwest::Client::new();
+    let with = |k: &str, v: Value| {
+        let mut b = small();
+        b[k] = v;
+        b
+    };
+    let mut conflict = with("index", json!({"kind": "water", "temperature_c": 20}));
+    conflict["temperature_c"] = json!(10);
+    for (body, pointer, says) in [
+        (with("tolerance", json!(1e308)), "/tolerance", "1e308"),
+        (with("medium_index", json!(1e308)), "/medium_index", "1e308"),
+        (
+            with("wavelengths_nm", json!([1e308])),
+            "/wavelengths_nm",
+            "1e308",
+        ),
+        (
+            with("temperature_c", json!(-1e300)),
+            "/temperature_c",
+            "-1e300",
+        ),
+        (
+            with("distribution", json!("gamma:reff_um=1e300,veff=0.1")),
+            "/distribution",
+            "1e300",
+        ),
+        (conflict, "/temperature_c", "20 °C"),
+        (
+            with("distribution", json!("@/etc/passwd")),
+            "/distribution",
+            "file",
+        ),
+    ] {
+        let r = http
+            .post(format!("{base}/v1/luts"))
+            .json(&body)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 422);
+        let p: Value = r.json().await.unwrap();
+        assert_eq!(p["pointer"], pointer, "{p}");
+        let detail = p["detail"].as_str().unwrap();
+        let allowed = p["allowed"].as_str().unwrap_or("");
+        assert!(detail.contains(says), "{p}");
+        for text in [detail, allowed] {
+            assert!(!text.contains("0000000000"), "{p}");
+            assert!(!text.contains('@') || text == detail, "{p}");
+        }
+        assert!(detail.len() < 300, "{p}");
+    }
+    let r = http
+        .get(format!("{base}/v1/render.png?distribution=@/etc/passwd"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/distribution");
+    assert!(!p["allowed"].as_str().unwrap().contains('@'), "{p}");
+}

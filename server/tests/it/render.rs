@@ -296,3 +296,39 @@ async fn a_long_table_answers_503_with_retry_after_until_the_picture_is_ready() 
     assert!(metric(&m, "glory_render_requests_total{outcome=\"computing\"}") >= 1.0);
     s.stop().await;
 }
+
+/// A grid on which the sunlight forms no white, and a tolerance out of range, are refused up
+/// front, at their own parameter, before any table is built.
+#[tokio::test]
+async fn a_grid_that_forms_no_white_and_a_bad_tolerance_are_refused_before_any_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = TestServer::start(dir.path(), 1e-12, |_| {}).await;
+    for (query, pointer, allowed) in [
+        ("wavelengths_nm=550,560", "/wavelengths_nm", "380 to 780 nm"),
+        ("wavelengths_nm=400,700", "/wavelengths_nm", "380 to 780 nm"),
+        ("tolerance=0", "/tolerance", "1e-6 to 0.1"),
+        ("tolerance=1e308", "/tolerance", "1e-6 to 0.1"),
+    ] {
+        let r = s
+            .client
+            .get(s.url(&format!("/v1/render.png?width=32&height=24&{query}")))
+            .send()
+            .await
+            .unwrap();
+        let body = problem(r, 422).await;
+        assert_eq!(body["pointer"], pointer, "{query}: {body}");
+        assert!(
+            body["allowed"].as_str().unwrap().contains(allowed),
+            "{query}: {body}"
+        );
+        let detail = body["detail"].as_str().unwrap();
+        assert!(
+            !detail.contains("0000000000") && detail.len() < 400,
+            "{query}: {body}"
+        );
+    }
+    let m = s.metrics().await;
+    assert_eq!(metric(&m, "glory_tables_computed_total"), 0.0, "{m}");
+    assert_eq!(metric(&m, "glory_compute_queue_depth"), 0.0, "{m}");
+    s.stop().await;
+}
