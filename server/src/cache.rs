@@ -22,6 +22,9 @@ pub struct CachedTable {
     pub bytes: Bytes,
     /// The decoded table (arrays as stored: f32 precision already narrowed).
     pub table: Table,
+    /// Whether the store holds it: false when this replica computed it and the store refused
+    /// the write (responses then say `Glory-Stored: false`).
+    pub stored: bool,
 }
 
 impl CachedTable {
@@ -192,6 +195,7 @@ mod tests {
             id: table.id.clone(),
             bytes,
             table,
+            stored: true,
         })
     }
 

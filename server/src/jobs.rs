@@ -424,15 +424,25 @@ async fn run(
     let outcome: Outcome = match result {
         Ok(Ok((table, bytes))) => {
             metrics.tables_computed.inc();
+            let stored = match state.store().put(&prepared.id, bytes.clone()).await {
+                Ok(()) => true,
+                Err(e) => {
+                    metrics.store_errors.inc();
+                    metrics.tables_not_stored.inc();
+                    tracing::error!(
+                        table = %prepared.id,
+                        error = %crate::store::error_chain(&e),
+                        "could not store the table; serving it from memory only (Glory-Stored: false)"
+                    );
+                    false
+                }
+            };
             let entry = Arc::new(CachedTable {
                 id: prepared.id.clone(),
                 bytes,
                 table,
+                stored,
             });
-            if let Err(e) = state.store().put(&entry.id, entry.bytes.clone()).await {
-                metrics.store_errors.inc();
-                tracing::error!(table = %entry.id, error = %e, "could not store the table; serving it from memory only");
-            }
             state.remember(entry.clone());
             tracing::info!(table = %entry.id, seconds, bytes = entry.bytes.len(), "computed");
             Ok(entry)

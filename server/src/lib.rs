@@ -67,8 +67,13 @@ impl AppState {
     /// Opens the store named by `config` and sets up empty caches and pool.
     pub fn new(config: Config, source: Arc<dyn TableSource>) -> Result<AppState, StoreError> {
         let store = Store::open(&config.store)?;
+        Ok(AppState::with_store(config, source, store))
+    }
+
+    /// The same on a store opened already (`config.store` is then only a name).
+    pub fn with_store(config: Config, source: Arc<dyn TableSource>, store: Store) -> AppState {
         let budget = usize::try_from(config.memory_budget_bytes).unwrap_or(usize::MAX);
-        Ok(AppState(Arc::new(Inner {
+        AppState(Arc::new(Inner {
             cache: MemoryCache::new(budget),
             jobs: Jobs::new(config.workers, config.max_queue),
             store,
@@ -77,7 +82,7 @@ impl AppState {
             render_permits: Arc::new(tokio::sync::Semaphore::new(config.workers.max(1))),
             shutting_down: AtomicBool::new(false),
             config,
-        })))
+        }))
     }
 
     pub fn config(&self) -> &Config {
@@ -177,6 +182,7 @@ impl AppState {
                     id: id.clone(),
                     bytes,
                     table,
+                    stored: true,
                 });
                 self.remember(entry.clone());
                 Ok(Some(entry))
@@ -248,9 +254,16 @@ pub async fn serve_on(
         st.0.shutting_down.store(true, Ordering::Relaxed);
         tracing::info!("shutting down: no new connections");
     };
+    // What a crash just before this start left is not yet old enough for `Store::open`'s sweep.
+    let store = state.store().clone();
+    let sweep = tokio::spawn(async move {
+        tokio::time::sleep(store::STAGING_MIN_AGE).await;
+        let _ = tokio::task::spawn_blocking(move || store.remove_stale_staging()).await;
+    });
     axum::serve(listener, app(state.clone()))
         .with_graceful_shutdown(shutdown)
         .await?;
+    sweep.abort();
     let grace = state.config().shutdown_grace();
     let left = state.jobs().drain(grace).await;
     if left > 0 {

@@ -2,8 +2,9 @@
 //!
 //! Requests by route and status with latency histograms, cache hits and misses by tier
 //! (`memory`, `store`), tables computed, compute seconds, compute failures, queue depth and
-//! running computations, corrupt store entries, and refusals by reason. [`track`] is the
-//! middleware that counts requests; the rest is updated where it happens.
+//! running computations, corrupt store entries, tables the store refused, and refusals by
+//! reason. [`track`] is the middleware that counts requests; the rest is updated where it
+//! happens.
 
 use std::sync::atomic::AtomicU64;
 use std::time::Instant;
@@ -75,6 +76,7 @@ pub struct Metrics {
     pub running: Gauge,
     pub store_corrupt: Counter,
     pub store_errors: Counter,
+    pub tables_not_stored: Counter,
     pub refusals: Family<ReasonLabels, Counter>,
     pub memory_bytes: Gauge,
     pub render_requests: Family<OutcomeLabels, Counter>,
@@ -165,6 +167,12 @@ impl Metrics {
             "Store operations that failed",
             store_errors.clone(),
         );
+        let tables_not_stored = Counter::default();
+        registry.register(
+            "tables_not_stored",
+            "Tables computed here that the store refused: served from memory only",
+            tables_not_stored.clone(),
+        );
         let refusals = Family::<ReasonLabels, Counter>::default();
         registry.register(
             "refusals",
@@ -209,6 +217,7 @@ impl Metrics {
             running,
             store_corrupt,
             store_errors,
+            tables_not_stored,
             refusals,
             memory_bytes,
             render_requests,

@@ -11,6 +11,13 @@
 //! skipped by its listings. A reader therefore sees the whole entry or none. (There is no fsync,
 //! so after a power loss an entry may be torn: the checksum catches that, see below.)
 //!
+//! **Staging files left by a crash are removed.** A process killed between writing a staging file
+//! and renaming it leaves `<id>.glorylut#<n>` behind, which nothing would ever read or remove.
+//! [`Store::open`] removes those not written to for [`STAGING_MIN_AGE`] (a write in progress,
+//! perhaps by another process sharing the directory, touches its file all the time), and
+//! [`Store::remove_stale_staging`] is run again once that age has passed, for what a crash just
+//! before the start left.
+//!
 //! **Reads are verified.** This module hands back bytes; [`crate::AppState::lookup`] decodes
 //! them, and an entry that fails to decode (checksum mismatch, truncation, wrong id) is logged,
 //! deleted and treated as a miss, so it is recomputed.
@@ -40,12 +47,22 @@ pub enum StoreError {
     Backend(#[from] object_store::Error),
 }
 
+/// How long a staging file must have gone unwritten before it is taken for a crash's leftover.
+pub const STAGING_MIN_AGE: Duration = Duration::from_secs(60);
+
+/// Bytes of the probe write `/readyz` makes after a failed write: the size of a typical table
+/// (41 wavelengths × 601 angles in f32 is about 56 KB), since a nearly full disk takes a few
+/// bytes and refuses a table.
+pub const PROBE_WRITE_BYTES: usize = 64 << 10;
+
 /// The table store.
 #[derive(Clone)]
 pub struct Store {
     inner: Arc<dyn ObjectStore>,
     /// Prefix of every key, e.g. `tables/luts`.
     luts: Path,
+    /// The directory of a local store (where staging files may be left), `None` for S3.
+    local_dir: Option<PathBuf>,
     description: String,
     /// The error of the last write, until a write succeeds: `/readyz` reports it (a full disk
     /// fails writes while reads and the probe still work).
@@ -117,6 +134,7 @@ impl Store {
             return Ok(Store {
                 inner: Arc::new(s3),
                 luts,
+                local_dir: None,
                 description: format!("s3://{bucket}/{}", prefix.trim_matches('/')),
                 write_error: Arc::default(),
             });
@@ -139,12 +157,47 @@ impl Store {
             source,
         })?;
         let fs = LocalFileSystem::new_with_prefix(&dir)?;
-        Ok(Store {
+        let store = Store {
             inner: Arc::new(fs),
             luts: Path::from("luts"),
+            local_dir: Some(dir.clone()),
             description: format!("file://{}", dir.display()),
             write_error: Arc::default(),
+        };
+        store.remove_stale_staging();
+        Ok(store)
+    }
+
+    /// A store on any object_store backend, with entries under `<prefix>/luts/`; `description`
+    /// names it in logs and on `/readyz`. (Tests wrap a backend to make its writes fail.)
+    pub fn from_object_store(
+        inner: Arc<dyn ObjectStore>,
+        prefix: &str,
+        description: impl Into<String>,
+    ) -> Result<Store, StoreError> {
+        let luts = Path::parse(prefix.trim_matches('/'))
+            .map_err(|e| StoreError::BadUrl {
+                url: prefix.to_string(),
+                reason: e.to_string(),
+            })?
+            .child("luts");
+        Ok(Store {
+            inner,
+            luts,
+            local_dir: None,
+            description: description.into(),
+            write_error: Arc::default(),
         })
+    }
+
+    /// Removes the staging files of a local store (`<name>#<digits>`, object_store's names) under
+    /// `luts/` and `probe/` that have not been written to for [`STAGING_MIN_AGE`]; returns how
+    /// many. Each is logged. Nothing to do for S3, whose writes leave nothing behind.
+    pub fn remove_stale_staging(&self) -> usize {
+        match &self.local_dir {
+            Some(dir) => remove_staging(dir, STAGING_MIN_AGE),
+            None => 0,
+        }
     }
 
     /// Where the store is, for logs.
@@ -198,16 +251,12 @@ impl Store {
         }
     }
 
-    /// Checks that the store takes writes again: writes a small object at
+    /// Checks that the store takes writes again: writes [`PROBE_WRITE_BYTES`] at
     /// `<prefix>/probe/write` (outside `luts/`), which clears [`Store::last_write_error`] when
     /// it succeeds. `/readyz` calls it only while the last write had failed.
     pub async fn check_write(&self) -> Result<(), StoreError> {
         let key = self.probe_dir();
-        self.put_recorded(
-            &key.child("write"),
-            Bytes::from_static(b"glory write probe\n"),
-        )
-        .await
+        self.put_recorded(&key.child("write"), probe_bytes()).await
     }
 
     /// `<prefix>/probe`: the sibling of `<prefix>/luts`.
@@ -240,6 +289,69 @@ impl Store {
             Err(e) => Err(e.into()),
         }
     }
+}
+
+/// The probe write's bytes: pseudo-random, so that a compressing filesystem cannot store them in
+/// less room than a table (whose body is compressed already).
+fn probe_bytes() -> Bytes {
+    static BYTES: std::sync::OnceLock<Bytes> = std::sync::OnceLock::new();
+    BYTES
+        .get_or_init(|| {
+            // xorshift64: any fixed, incompressible-looking sequence will do.
+            let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+            let mut v = Vec::with_capacity(PROBE_WRITE_BYTES);
+            while v.len() < PROBE_WRITE_BYTES {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                v.extend_from_slice(&x.to_le_bytes());
+            }
+            v.truncate(PROBE_WRITE_BYTES);
+            Bytes::from(v)
+        })
+        .clone()
+}
+
+/// Whether `name` is one of object_store's staging names: `<name>#<digits>`.
+fn is_staging_name(name: &str) -> bool {
+    name.rsplit_once('#').is_some_and(|(base, n)| {
+        !base.is_empty() && !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit())
+    })
+}
+
+/// Removes the staging files under `dir/luts` and `dir/probe` unmodified for `min_age`.
+fn remove_staging(dir: &std::path::Path, min_age: Duration) -> usize {
+    let mut removed = 0;
+    for sub in ["luts", "probe"] {
+        let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
+            continue;
+        };
+        for entry in entries.filter_map(Result::ok) {
+            if !entry.file_name().to_str().is_some_and(is_staging_name) {
+                continue;
+            }
+            let stale = entry
+                .metadata()
+                .ok()
+                .filter(|m| m.is_file())
+                .and_then(|m| m.modified().ok())
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age >= min_age);
+            if !stale {
+                continue;
+            }
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => {
+                    removed += 1;
+                    tracing::warn!(file = %entry.path().display(), "removed a staging file left by an interrupted write");
+                }
+                Err(e) => {
+                    tracing::error!(file = %entry.path().display(), error = %e, "could not remove a staging file");
+                }
+            }
+        }
+    }
+    removed
 }
 
 /// `e` and its sources, `: `-separated, so that the root cause (`No space left on device`,
@@ -279,6 +391,26 @@ mod tests {
         assert!(Store::open("gs://bucket").is_err());
         assert!(Store::open("s3:///prefix").is_err());
         assert!(Store::open("").is_err());
+    }
+
+    #[test]
+    fn staging_names_and_their_removal() {
+        assert!(is_staging_name(&format!("{}.glorylut#1", "a".repeat(64))));
+        assert!(is_staging_name("write#12"));
+        for name in ["x.glorylut", "x.glorylut#", "x#1a", "#1", "x.glorylut#-1"] {
+            assert!(!is_staging_name(name), "{name}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let luts = dir.path().join("luts");
+        std::fs::create_dir_all(&luts).unwrap();
+        std::fs::write(luts.join("a.glorylut#1"), b"partial").unwrap();
+        std::fs::write(luts.join("a.glorylut"), b"whole").unwrap();
+        // Written just now: a write in progress for all a sweep can tell.
+        assert_eq!(remove_staging(dir.path(), STAGING_MIN_AGE), 0);
+        assert_eq!(remove_staging(dir.path(), Duration::ZERO), 1);
+        assert!(!luts.join("a.glorylut#1").exists());
+        assert!(luts.join("a.glorylut").exists());
+        assert_eq!(probe_bytes().len(), PROBE_WRITE_BYTES);
     }
 
     #[tokio::test]

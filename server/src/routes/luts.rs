@@ -9,7 +9,7 @@ use std::sync::Arc;
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, PathRejection};
 use axum::extract::{Path, State};
-use axum::http::{HeaderMap, HeaderValue, Method, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use glory_format::TableId;
 use serde_json::json;
@@ -69,7 +69,7 @@ pub async fn create(
         Err(e) => return Problem::field(&e).instance("/v1/luts").into_response(),
     };
     match obtain(&state, prepared, "/v1/luts").await {
-        TableState::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false, false),
+        TableState::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false),
         TableState::Computing(flight) => await_or_accept(&state, flight, json_view).await,
         TableState::Refused(p) => p.into_response(),
     }
@@ -177,7 +177,7 @@ async fn await_or_accept(state: &AppState, flight: Flight, json_view: bool) -> R
     let job = flight.job.clone();
     if job.estimated_seconds <= state.config().inline_seconds {
         return match flight.wait().await {
-            Ok(entry) => table_response(&entry, json_view, StatusCode::OK, false, false),
+            Ok(entry) => table_response(&entry, json_view, StatusCode::OK, false),
             Err(f) => failure_problem(&f, "/v1/luts").into_response(),
         };
     }
@@ -225,10 +225,10 @@ fn store_unavailable(e: crate::StoreError) -> Problem {
     .retry_after(5)
 }
 
-/// `GET /v1/luts/{id}` and `HEAD`.
+/// `GET /v1/luts/{id}` and `HEAD` (whose body the server leaves out, keeping the GET's
+/// `Content-Length`).
 pub async fn get(
     State(state): State<AppState>,
-    method: Method,
     headers: HeaderMap,
     path: Result<Path<String>, PathRejection>,
 ) -> Response {
@@ -243,19 +243,16 @@ pub async fn get(
     };
     let json_view = wants_json(&headers);
     let etag = etag(&id, json_view);
-    let head = method == Method::HEAD;
-    if if_none_match(&headers, &etag) {
-        // The table is immutable, so a matching tag is current if the table exists.
-        let exists =
-            state.cache().contains(&id) || matches!(state.store().exists(&id).await, Ok(true));
-        if exists {
-            let mut resp = StatusCode::NOT_MODIFIED.into_response();
-            set_table_headers(resp.headers_mut(), &id, &etag, true, false);
-            return resp;
-        }
-    }
+    // The entry is looked up (and, from the store, decoded and checked) even for a matching
+    // `If-None-Match`: the table is immutable, so the tag is current if the table exists, but a
+    // corrupt entry does not exist — it is removed, and the answer is 404, never 304.
     match state.lookup(&id).await {
-        Ok(Some(entry)) => table_response(&entry, json_view, StatusCode::OK, true, head),
+        Ok(Some(entry)) if if_none_match(&headers, &etag) => {
+            let mut resp = StatusCode::NOT_MODIFIED.into_response();
+            set_table_headers(resp.headers_mut(), &entry, &etag, true);
+            resp
+        }
+        Ok(Some(entry)) => table_response(&entry, json_view, StatusCode::OK, true),
         Ok(None) => Problem::not_found(format!("no table {id} is stored"))
             .instance(format!("/v1/luts/{id}"))
             .into_response(),
@@ -316,34 +313,37 @@ pub fn wants_json(headers: &HeaderMap) -> bool {
     any && json_q > 0.0 && json_q > lut_q
 }
 
-fn set_table_headers(h: &mut HeaderMap, id: &TableId, etag: &str, immutable: bool, _json: bool) {
+/// The header that says whether the store holds a table (`false`: computed here, refused by the
+/// store, served from memory only; it is computed again after this replica forgets it).
+pub const GLORY_STORED: &str = "glory-stored";
+
+fn set_table_headers(h: &mut HeaderMap, entry: &CachedTable, etag: &str, immutable: bool) {
     if let Ok(v) = HeaderValue::from_str(etag) {
         h.insert(header::ETAG, v);
     }
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/luts/{id}")) {
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/luts/{}", entry.id)) {
         h.insert(header::LOCATION, v);
     }
     h.insert(header::VARY, HeaderValue::from_static("accept"));
     if immutable {
         h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
     }
+    h.insert(
+        GLORY_STORED,
+        HeaderValue::from_static(if entry.stored { "true" } else { "false" }),
+    );
 }
 
-/// The table (or its JSON view) with its headers. `head` skips building the JSON body (the
-/// server strips bodies from HEAD responses anyway).
+/// The table (or its JSON view) with its headers. The JSON view is built for HEAD too, so that
+/// `Content-Length` is the GET's (the server leaves the body out).
 fn table_response(
     entry: &Arc<CachedTable>,
     json_view: bool,
     status: StatusCode,
     immutable: bool,
-    head: bool,
 ) -> Response {
     let (ct, body) = if json_view {
-        let body = if head {
-            Body::empty()
-        } else {
-            Body::from(serde_json::to_vec(&json_view_of(entry)).unwrap_or_default())
-        };
+        let body = Body::from(serde_json::to_vec(&json_view_of(entry)).unwrap_or_default());
         ("application/json", body)
     } else {
         (LUT_MEDIA_TYPE, Body::from(entry.bytes.clone()))
@@ -352,13 +352,7 @@ fn table_response(
     *resp.status_mut() = status;
     let h = resp.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
-    set_table_headers(
-        h,
-        &entry.id,
-        &etag(&entry.id, json_view),
-        immutable,
-        json_view,
-    );
+    set_table_headers(h, entry, &etag(&entry.id, json_view), immutable);
     resp
 }
 

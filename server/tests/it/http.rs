@@ -435,3 +435,132 @@ async fn health_ready_metrics_openapi() {
     }
     s.stop().await;
 }
+
+#[tokio::test]
+async fn head_of_the_json_view_reports_the_length_the_get_sends() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
+    let r = s.post(&small_body(), None).await;
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    for accept in ["application/json", "application/vnd.glory.lut"] {
+        let get = s
+            .client
+            .get(s.url(&location))
+            .header("accept", accept)
+            .send()
+            .await
+            .unwrap();
+        let body = get.bytes().await.unwrap();
+        assert!(!body.is_empty());
+        let head = s
+            .client
+            .head(s.url(&location))
+            .header("accept", accept)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(head.status(), 200);
+        assert_eq!(
+            head.headers()["content-length"],
+            body.len().to_string(),
+            "{accept}"
+        );
+        assert!(head.bytes().await.unwrap().is_empty());
+    }
+    s.stop().await;
+}
+
+#[tokio::test]
+async fn structured_fields_and_repeated_keys_are_problems_that_say_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
+    let with = |k: &str, v: Value| {
+        let mut b = small_body();
+        b[k] = v;
+        b
+    };
+    let p = problem(
+        s.post(
+            &with(
+                "distribution",
+                json!({"kind": "gamma", "reff_um": 10, "veff": 0.02}),
+            ),
+            None,
+        )
+        .await,
+        422,
+    )
+    .await;
+    assert_eq!(p["pointer"], "/distribution");
+    let detail = p["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("rmin_um") && !detail.contains("untagged"),
+        "{p}"
+    );
+    let allowed = p["allowed"].as_str().unwrap();
+    assert!(
+        allowed.contains("\"kind\": \"gamma\"") && !allowed.contains('@'),
+        "{p}"
+    );
+    let p = problem(
+        s.post(
+            &with("distribution", json!({"kind": "gama", "reff_um": 10})),
+            None,
+        )
+        .await,
+        422,
+    )
+    .await;
+    assert!(p["detail"].as_str().unwrap().contains("gama"), "{p}");
+    let p = problem(
+        s.post(&with("wavelengths_nm", json!([500, "600"])), None)
+            .await,
+        422,
+    )
+    .await;
+    assert_eq!(p["pointer"], "/wavelengths_nm/1");
+
+    // A key given twice, at the top or inside a field.
+    for (text, pointer) in [
+        (
+            r#"{"distribution": "gamma:reff_um=10,veff=0.1", "wavelengths_nm": "380:780:41",
+                "angles_deg": "150:180:601", "tolerance": 0.1, "tolerance": 0.001}"#,
+            "/tolerance",
+        ),
+        (
+            r#"{"distribution": "gamma:reff_um=10,veff=0.1", "wavelengths_nm": "380:780:41",
+                "angles_deg": "150:180:601",
+                "index": {"kind": "water", "temperature_c": 10, "temperature_c": 20}}"#,
+            "/index/temperature_c",
+        ),
+    ] {
+        let r = s
+            .client
+            .post(s.url("/v1/luts"))
+            .header("content-type", "application/json")
+            .body(text)
+            .send()
+            .await
+            .unwrap();
+        let p = problem(r, 422).await;
+        assert_eq!(p["pointer"], pointer, "{p}");
+        assert!(
+            p["detail"].as_str().unwrap().contains("more than once"),
+            "{p}"
+        );
+    }
+
+    // The structured form, whole, is accepted.
+    let r = s
+        .post(
+            &with(
+                "distribution",
+                json!({"kind": "gamma", "reff_um": 10, "veff": 0.02, "rmin_um": 2, "rmax_um": 30}),
+            ),
+            None,
+        )
+        .await;
+    assert_eq!(r.status(), 200);
+    assert_eq!(s.metric("glory_tables_computed_total").await, 1.0);
+    s.stop().await;
+}

@@ -70,6 +70,22 @@ impl TestServer {
         config.shutdown_grace_s = 10.0;
         tweak(&mut config);
         let state = AppState::new(config, source).expect("store opens");
+        Self::serve(state).await
+    }
+
+    /// Starts a server on a store opened already (e.g. a backend wrapped to fail its writes).
+    pub async fn start_with_store(
+        store: glory_server::Store,
+        source: Arc<dyn glory_server::TableSource>,
+        tweak: impl FnOnce(&mut Config),
+    ) -> TestServer {
+        let mut config = Config::for_store(store.describe());
+        config.shutdown_grace_s = 10.0;
+        tweak(&mut config);
+        Self::serve(AppState::with_store(config, source, store)).await
+    }
+
+    async fn serve(state: AppState) -> TestServer {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
