@@ -54,6 +54,11 @@ pub struct Config {
     #[arg(long, env = "GLORY_REQUEST_TIMEOUT_S", default_value_t = 30.0)]
     pub request_timeout_s: f64,
 
+    /// Seconds a connection may take to send a whole request head (request line and headers),
+    /// idle kept-alive connections included; then it is closed.
+    #[arg(long, env = "GLORY_HEADER_READ_TIMEOUT_S", default_value_t = 10.0)]
+    pub header_read_timeout_s: f64,
+
     /// Largest accepted request body, bytes.
     #[arg(long, env = "GLORY_BODY_LIMIT_BYTES", default_value_t = 64 << 10)]
     pub body_limit_bytes: usize,
@@ -94,6 +99,11 @@ impl Config {
     /// [`Config::request_timeout_s`] as a duration (at least 1 ms; non-finite means a day).
     pub fn request_timeout(&self) -> Duration {
         secs(self.request_timeout_s)
+    }
+
+    /// [`Config::header_read_timeout_s`] as a duration.
+    pub fn header_read_timeout(&self) -> Duration {
+        secs(self.header_read_timeout_s)
     }
 
     /// [`Config::shutdown_grace_s`] as a duration.

@@ -15,13 +15,15 @@
 //! computation already running ([`jobs`]) → persistent tier ([`store`]) → cost check against the
 //! budget → a computation on the bounded pool, shared by every identical request.
 //!
-//! Modules: [`config`] (flags and environment), [`auth`] (the optional bearer token),
+//! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
+//! header-read timeout, the head limits), [`auth`] (the optional bearer token),
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`], [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod auth;
 pub mod cache;
 pub mod config;
+pub mod conn;
 pub mod jobs;
 pub mod lut_source;
 pub mod metrics;
@@ -220,6 +222,7 @@ pub fn app(state: AppState) -> Router {
             timeout,
         ))
         .layer(tower_http::catch_panic::CatchPanicLayer::new())
+        .layer(axum::middleware::from_fn(conn::limit_head))
         .layer(axum::middleware::from_fn(problem::normalize))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
@@ -260,9 +263,13 @@ pub async fn serve_on(
         tokio::time::sleep(store::STAGING_MIN_AGE).await;
         let _ = tokio::task::spawn_blocking(move || store.remove_stale_staging()).await;
     });
-    axum::serve(listener, app(state.clone()))
-        .with_graceful_shutdown(shutdown)
-        .await?;
+    conn::serve(
+        listener,
+        app(state.clone()),
+        state.config().header_read_timeout(),
+        shutdown,
+    )
+    .await;
     sweep.abort();
     let grace = state.config().shutdown_grace();
     let left = state.jobs().drain(grace).await;

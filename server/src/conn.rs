@@ -1,0 +1,390 @@
+//! Connections: the accept loop, the limits and the time limit on a request's head, and problem
+//! bodies for the answers hyper writes by itself.
+//!
+//! `axum::serve` takes no configuration, so the service runs its own loop over hyper-util's
+//! connection builder (HTTP/1.1 and HTTP/2, as axum's does) with:
+//!
+//! - a **header-read timeout** (`--header-read-timeout-s`): a client that has not sent a whole
+//!   request head within it is disconnected, whether it sent half a request line, nothing at
+//!   all, or sits idle on a kept-alive connection. Without it every such client held a
+//!   connection (and its task and buffer) for as long as it liked;
+//! - a **head limit**: the request line and header fields in at most [`MAX_HEAD_BYTES`] and
+//!   [`MAX_HEADERS`] fields (431 beyond, from hyper or [`limit_head`]), and a URI of at most
+//!   [`MAX_URI_BYTES`] (414, from [`limit_head`]).
+//!
+//! hyper answers a request it cannot parse or that breaks the head limit (400, 431) itself,
+//! before any handler or middleware runs, with an empty body. [`ProblemIo`] sits between hyper
+//! and the socket and writes such an answer as an RFC 9457 problem instead, so that every error
+//! of the service has one shape.
+
+use std::future::Future;
+use std::io;
+use std::pin::{Pin, pin};
+use std::sync::Arc;
+use std::task::{Context, Poll, ready};
+use std::time::Duration;
+
+use axum::Router;
+use axum::extract::Request;
+use axum::http::StatusCode;
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use hyper_util::rt::{TokioExecutor, TokioIo, TokioTimer};
+use hyper_util::server::conn::auto;
+use hyper_util::service::TowerToHyperService;
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+
+use crate::problem::Problem;
+
+/// Largest request line plus header fields, bytes (hyper's read buffer while it reads a head).
+pub const MAX_HEAD_BYTES: usize = 64 << 10;
+/// Most header fields in one request.
+pub const MAX_HEADERS: usize = 100;
+/// Longest URI (path and query), bytes. Far above any request of this API (a picture's query
+/// with a 1 nm wavelength list is under 2 KB), and below the head limit, so that a long URI is
+/// a 414 that says so.
+pub const MAX_URI_BYTES: usize = 8 << 10;
+
+/// Serves `app` on `listener` until `shutdown` resolves; then stops accepting, lets every
+/// connection finish the request it is serving (idle ones close at once), and returns when all
+/// are closed.
+pub(crate) async fn serve(
+    listener: TcpListener,
+    app: Router,
+    header_read_timeout: Duration,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) {
+    let mut builder = auto::Builder::new(TokioExecutor::new());
+    builder
+        .http1()
+        .timer(TokioTimer::new())
+        .header_read_timeout(header_read_timeout)
+        .max_buf_size(MAX_HEAD_BYTES)
+        .max_headers(MAX_HEADERS);
+    let builder = Arc::new(builder);
+    // `stop` tells connections to shut down gracefully; `open` has one receiver per connection,
+    // so that its sender's `closed()` resolves when the last one is gone.
+    let (stop_tx, _) = watch::channel(false);
+    let (open_tx, open_rx) = watch::channel(());
+    let mut shutdown = pin!(shutdown);
+    loop {
+        let (stream, peer) = tokio::select! {
+            accepted = listener.accept() => match accepted {
+                Ok(c) => c,
+                Err(e) => {
+                    // Out of file descriptors and the like: wait rather than spin. An error of
+                    // one connection (reset before it was accepted) is no reason to wait.
+                    if !matches!(
+                        e.kind(),
+                        io::ErrorKind::ConnectionAborted
+                            | io::ErrorKind::ConnectionReset
+                            | io::ErrorKind::ConnectionRefused
+                    ) {
+                        tracing::error!(error = %e, "accept failed");
+                        tokio::select! {
+                            () = tokio::time::sleep(Duration::from_secs(1)) => {}
+                            () = &mut shutdown => break,
+                        }
+                    }
+                    continue;
+                }
+            },
+            () = &mut shutdown => break,
+        };
+        let builder = builder.clone();
+        let service = TowerToHyperService::new(app.clone());
+        let mut stop = stop_tx.subscribe();
+        let open = open_rx.clone();
+        tokio::spawn(async move {
+            let conn = builder.serve_connection(TokioIo::new(ProblemIo::new(stream)), service);
+            let mut conn = pin!(conn);
+            let ended = tokio::select! {
+                ended = conn.as_mut() => ended,
+                // The only change sent is the one to stop.
+                _ = stop.changed() => {
+                    conn.as_mut().graceful_shutdown();
+                    conn.await
+                }
+            };
+            // A client that hung up, sent garbage or took too long over its head: the
+            // connection's business, not the service's.
+            if let Err(e) = ended {
+                tracing::debug!(%peer, error = %e, "connection ended");
+            }
+            drop(open);
+        });
+    }
+    drop(listener);
+    let _ = stop_tx.send(true);
+    drop(open_rx);
+    open_tx.closed().await;
+}
+
+/// Middleware: a URI longer than [`MAX_URI_BYTES`] is a 414 problem, and a head of more than
+/// [`MAX_HEAD_BYTES`] a 431 problem, each with its limit. hyper stops reading a head once its
+/// buffer holds that much, but a longer one that arrives in one read gets through it.
+pub async fn limit_head(req: Request, next: Next) -> Response {
+    let uri = req.uri().path_and_query().map_or(0, |pq| pq.as_str().len());
+    if uri > MAX_URI_BYTES {
+        let mut p = Problem::status(StatusCode::URI_TOO_LONG).detail(format!(
+            "the URI is {uri} bytes long; this server reads URIs of up to {MAX_URI_BYTES} bytes"
+        ));
+        p.limit = Some(MAX_URI_BYTES as f64);
+        p.unit = Some("bytes".into());
+        return closing(p);
+    }
+    // The head as HTTP/1.1 writes it: `METHOD URI HTTP/1.1`, `name: value` lines, CRLFs.
+    let head = req.method().as_str().len()
+        + uri
+        + 12
+        + req
+            .headers()
+            .iter()
+            .map(|(k, v)| k.as_str().len() + v.len() + 4)
+            .sum::<usize>()
+        + 2;
+    if head > MAX_HEAD_BYTES {
+        let mut p = head_too_large();
+        p.detail = Some(format!("{} ({head} bytes)", p.detail.unwrap_or_default()));
+        return closing(p);
+    }
+    next.run(req).await
+}
+
+/// `p` as the last response of its connection, as hyper's own answers to a bad head are: a
+/// client that sends such heads is not one to keep talking to.
+fn closing(p: Problem) -> Response {
+    let mut resp = p.into_response();
+    resp.headers_mut().insert(
+        axum::http::header::CONNECTION,
+        axum::http::HeaderValue::from_static("close"),
+    );
+    resp
+}
+
+/// 431 for a head over the limits.
+fn head_too_large() -> Problem {
+    let mut p = Problem::status(StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE).detail(format!(
+        "the request line and header fields take more than {MAX_HEAD_BYTES} bytes, \
+         or there are more than {MAX_HEADERS} header fields"
+    ));
+    p.limit = Some(MAX_HEAD_BYTES as f64);
+    p.unit = Some("bytes".into());
+    p
+}
+
+/// The problem for an answer hyper wrote by itself, by its status; `None` for a status hyper does
+/// not answer with (or that this service's limits cannot cause).
+fn automatic_problem(status: u16) -> Option<Problem> {
+    match status {
+        400 => Some(
+            Problem::status(StatusCode::BAD_REQUEST)
+                .detail("the request line or a header field is not HTTP/1.1"),
+        ),
+        431 => Some(head_too_large()),
+        // hyper's own 414 (a URI over 65534 bytes) cannot happen: the head limit comes first,
+        // and `limit_head` answers long URIs below it.
+        _ => None,
+    }
+}
+
+/// If `buf` starts with a response head that hyper wrote by itself — one of
+/// [`automatic_problem`]'s statuses with no `Content-Type`, which every response of this
+/// service's handlers and middleware has — its status and the head's length.
+fn automatic_head(buf: &[u8]) -> Option<(u16, usize)> {
+    let rest = buf
+        .strip_prefix(b"HTTP/1.1 ")
+        .or_else(|| buf.strip_prefix(b"HTTP/1.0 "))?;
+    let status: u16 = std::str::from_utf8(rest.get(..3)?).ok()?.parse().ok()?;
+    automatic_problem(status)?;
+    let end = buf.windows(4).position(|w| w == b"\r\n\r\n")? + 4;
+    let head = buf[..end].to_ascii_lowercase();
+    let has = |name: &[u8]| head.windows(name.len()).any(|w| w == name);
+    if has(b"\r\ncontent-type:")
+        || (has(b"\r\ncontent-length:") && !has(b"\r\ncontent-length: 0\r\n"))
+    {
+        return None;
+    }
+    Some((status, end))
+}
+
+/// `head` (hyper's, for `status`) rewritten with a problem body: the same status line and other
+/// fields, the problem's type and length, and `Connection: close` (hyper closes after it).
+fn with_problem_body(status: u16, head: &[u8]) -> Vec<u8> {
+    let body = automatic_problem(status)
+        .and_then(|p| serde_json::to_vec(&p).ok())
+        .unwrap_or_default();
+    let text = String::from_utf8_lossy(head);
+    let mut lines = text.split("\r\n").filter(|l| !l.is_empty());
+    let mut out = String::new();
+    out.push_str(lines.next().unwrap_or(""));
+    out.push_str("\r\n");
+    for line in lines {
+        let name = line.split(':').next().unwrap_or("").trim();
+        if !name.eq_ignore_ascii_case("content-length") && !name.eq_ignore_ascii_case("connection")
+        {
+            out.push_str(line);
+            out.push_str("\r\n");
+        }
+    }
+    out.push_str(&format!(
+        "content-type: {}\r\ncontent-length: {}\r\nconnection: close\r\n\r\n",
+        crate::problem::PROBLEM_JSON,
+        body.len()
+    ));
+    let mut bytes = out.into_bytes();
+    bytes.extend_from_slice(&body);
+    bytes
+}
+
+/// A connection's socket, as hyper sees it: reads pass through; a response head that hyper wrote
+/// by itself ([`automatic_head`]) is written with a problem body instead.
+pub(crate) struct ProblemIo<T> {
+    inner: T,
+    /// The rewritten head being written, and how many bytes of hyper's it stands for (reported
+    /// as written once the whole of it is).
+    pending: Option<Pending>,
+}
+
+struct Pending {
+    bytes: Vec<u8>,
+    written: usize,
+    replaces: usize,
+}
+
+impl<T> ProblemIo<T> {
+    pub(crate) fn new(inner: T) -> Self {
+        ProblemIo {
+            inner,
+            pending: None,
+        }
+    }
+}
+
+impl<T: AsyncWrite + Unpin> ProblemIo<T> {
+    /// Writes what is left of the rewritten head.
+    fn drive(&mut self, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        if let Some(p) = &mut self.pending {
+            while p.written < p.bytes.len() {
+                let n = ready!(Pin::new(&mut self.inner).poll_write(cx, &p.bytes[p.written..]))?;
+                if n == 0 {
+                    return Poll::Ready(Err(io::ErrorKind::WriteZero.into()));
+                }
+                p.written += n;
+            }
+        }
+        Poll::Ready(Ok(()))
+    }
+
+    /// Finishes the rewritten head and reports hyper's bytes as written.
+    fn finish(&mut self, cx: &mut Context<'_>) -> Poll<io::Result<usize>> {
+        ready!(self.drive(cx))?;
+        Poll::Ready(Ok(self.pending.take().map_or(0, |p| p.replaces)))
+    }
+
+    fn start(&mut self, buf: &[u8]) -> bool {
+        match automatic_head(buf) {
+            Some((status, len)) => {
+                self.pending = Some(Pending {
+                    bytes: with_problem_body(status, &buf[..len]),
+                    written: 0,
+                    replaces: len,
+                });
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+impl<T: AsyncRead + Unpin> AsyncRead for ProblemIo<T> {
+    fn poll_read(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> Poll<io::Result<()>> {
+        Pin::new(&mut self.get_mut().inner).poll_read(cx, buf)
+    }
+}
+
+impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
+    fn poll_write(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &[u8],
+    ) -> Poll<io::Result<usize>> {
+        let this = self.get_mut();
+        // hyper offers the same bytes again until they are reported written.
+        if this.pending.is_some() || this.start(buf) {
+            return this.finish(cx);
+        }
+        Pin::new(&mut this.inner).poll_write(cx, buf)
+    }
+
+    fn poll_write_vectored(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[io::IoSlice<'_>],
+    ) -> Poll<io::Result<usize>> {
+        let this = self.get_mut();
+        let first = bufs.iter().find(|b| !b.is_empty());
+        if this.pending.is_some() || first.is_some_and(|b| this.start(b)) {
+            return this.finish(cx);
+        }
+        Pin::new(&mut this.inner).poll_write_vectored(cx, bufs)
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.inner.is_write_vectored()
+    }
+
+    fn poll_flush(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        let this = self.get_mut();
+        ready!(this.drive(cx))?;
+        Pin::new(&mut this.inner).poll_flush(cx)
+    }
+
+    fn poll_shutdown(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        let this = self.get_mut();
+        ready!(this.drive(cx))?;
+        Pin::new(&mut this.inner).poll_shutdown(cx)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_hypers_own_answers_are_rewritten() {
+        let hyper_431 =
+            b"HTTP/1.1 431 Request Header Fields Too Large\r\ncontent-length: 0\r\ndate: x\r\n\r\n";
+        let (status, len) = automatic_head(hyper_431).unwrap();
+        assert_eq!((status, len), (431, hyper_431.len()));
+        let out = String::from_utf8(with_problem_body(431, hyper_431)).unwrap();
+        let (head, body) = out.split_once("\r\n\r\n").unwrap();
+        assert!(head.starts_with("HTTP/1.1 431 Request Header Fields Too Large\r\n"));
+        assert!(head.contains("\r\ndate: x\r\n"));
+        assert!(head.contains("\r\ncontent-type: application/problem+json\r\n"));
+        assert!(head.contains(&format!("\r\ncontent-length: {}\r\n", body.len())));
+        assert!(!head.contains("content-length: 0"));
+        let p: serde_json::Value = serde_json::from_str(body).unwrap();
+        assert_eq!(p["status"], 431);
+        assert_eq!(p["limit"], MAX_HEAD_BYTES as f64);
+        assert!(automatic_head(b"HTTP/1.1 400 Bad Request\r\n\r\n").is_some());
+
+        for not_hypers in [
+            &b"HTTP/1.1 431 Request Header Fields Too Large\r\ncontent-type: application/problem+json\r\ncontent-length: 9\r\n\r\n"[..],
+            b"HTTP/1.1 400 Bad Request\r\nContent-Length: 12\r\n\r\n",
+            b"HTTP/1.1 200 OK\r\ncontent-length: 0\r\n\r\n",
+            b"HTTP/1.1 414 URI Too Long\r\ncontent-length: 0\r\n\r\n",
+            b"HTTP/1.1 431 Request Header Fields Too Large\r\ncontent-length: 0\r\n",
+            b"\x89PNG\r\n",
+            b"",
+        ] {
+            assert!(automatic_head(not_hypers).is_none(), "{not_hypers:?}");
+        }
+    }
+}
