@@ -12,6 +12,12 @@ info:
     Every error is an RFC 9457 `application/problem+json` document. A problem about a request
     field carries `pointer` (a JSON pointer into the request body) and, where there is one,
     `allowed` (the accepted range or values). A refusal on cost carries `estimate` and `limit`.
+
+    Every request is bounded before it reaches a route: a URI of at most 8192 bytes (414), a
+    request line and header fields of at most 65536 bytes and 100 fields (431), both problems
+    with `limit`. A connection that has not sent a whole request head within the server's
+    header-read timeout (10 s by default), idle kept-alive ones included, is closed without an
+    answer.
   license:
     name: MIT OR Apache-2.0
 paths:
@@ -30,7 +36,8 @@ paths:
         computation.
 
         The 200 body is the table file (`application/vnd.glory.lut`, format/SPEC.md) unless
-        `Accept` prefers `application/json`, which gives the inspect view.
+        `Accept` prefers `application/json`, which gives the inspect view. `Glory-Stored: false`
+        says that the table was computed but the store did not take it.
 
         When the server is configured with a token (`--auth-token`, `GLORY_AUTH_TOKEN`), this
         operation needs `Authorization: Bearer <token>`: without it, or with another token, 401
@@ -61,6 +68,8 @@ paths:
               description: The table's id, quoted.
               schema:
                 type: string
+            Glory-Stored:
+              $ref: '#/components/headers/GloryStored'
           content:
             application/vnd.glory.lut:
               schema:
@@ -90,6 +99,10 @@ paths:
           $ref: '#/components/responses/Problem'
         '422':
           $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
         '503':
           $ref: '#/components/responses/Unavailable'
   /v1/luts/{id}:
@@ -101,6 +114,8 @@ paths:
       description: |
         The table file by default, the inspect view when `Accept` prefers `application/json`.
         Tables never change: `ETag` is the id and the response may be cached for a year.
+        `If-None-Match` answers 304 only for a table that is held and verified: a stored entry
+        that fails its checks is removed, and the answer is 404.
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
       responses:
@@ -115,6 +130,8 @@ paths:
               description: '`public, max-age=31536000, immutable`'
               schema:
                 type: string
+            Glory-Stored:
+              $ref: '#/components/headers/GloryStored'
           content:
             application/vnd.glory.lut:
               schema:
@@ -129,6 +146,10 @@ paths:
           $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
         '503':
           $ref: '#/components/responses/Unavailable'
     head:
@@ -138,18 +159,24 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
       responses:
         '200':
-          description: The table exists.
+          description: The table exists; `Content-Length` is that of the GET's body in the same representation.
           headers:
             ETag:
               description: The table's id, quoted.
               schema:
                 type: string
+            Glory-Stored:
+              $ref: '#/components/headers/GloryStored'
         '304':
           description: The client's copy is current.
         '404':
           description: No table has this id.
         '408':
           description: The request took longer than the configured timeout.
+        '414':
+          description: The URI is longer than 8192 bytes.
+        '431':
+          description: The request line and header fields take more than 65536 bytes, or there are more than 100 of them.
         '503':
           description: The store is unavailable.
   /v1/jobs/{job}:
@@ -172,6 +199,10 @@ paths:
         '404':
           $ref: '#/components/responses/Problem'
         '408':
+          $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
           $ref: '#/components/responses/Problem'
   /v1/render.png:
     get:
@@ -323,6 +354,10 @@ paths:
           $ref: '#/components/responses/Problem'
         '422':
           $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
         '503':
           $ref: '#/components/responses/Unavailable'
   /:
@@ -336,6 +371,10 @@ paths:
             text/html:
               schema:
                 type: string
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
   /healthz:
     get:
       operationId: healthz
@@ -347,6 +386,10 @@ paths:
             text/plain:
               schema:
                 type: string
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
   /readyz:
     get:
       operationId: readyz
@@ -364,6 +407,10 @@ paths:
             text/plain:
               schema:
                 type: string
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
         '503':
           $ref: '#/components/responses/Unavailable'
   /metrics:
@@ -377,6 +424,10 @@ paths:
             application/openmetrics-text:
               schema:
                 type: string
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
   /openapi.yaml:
     get:
       operationId: openapi
@@ -388,7 +439,21 @@ paths:
             application/yaml:
               schema:
                 type: string
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
 components:
+  headers:
+    GloryStored:
+      description: |
+        `true` when the table is in the shared store; `false` when this replica computed it and
+        the store refused the write (a full disk, a store that is down): the table is served
+        from this replica's memory only, any other replica would compute it again, and the
+        failure is logged and counted in `glory_tables_not_stored_total`.
+      schema:
+        type: string
+        enum: ['true', 'false']
   parameters:
     TableId:
       name: id
@@ -432,35 +497,200 @@ components:
             $ref: '#/components/schemas/Problem'
   schemas:
     Grid:
-      description: '`"start:stop:count"` (both ends included), `"a,b,c"`, or a list of numbers.'
+      description: '`"start:stop:count"` (both ends included), `"a,b,c"`, or a list of numbers, strictly increasing.'
       oneOf:
         - type: string
         - type: array
+          minItems: 1
           items:
             type: number
+    Distribution:
+      description: |
+        The droplet size distribution: a string as the CLI writes it (`gamma:reff_um=10,veff=0.1`,
+        `gamma:rc_um=R,alpha=A`, `modgamma:rc_um=R,alpha=A,gamma=G`, `lognormal:rg_um=R,sigma_g=S`,
+        `lognormal:reff_um=R,veff=V`, `mono:r_um=R`, `preset:NAME`; not the CLI's `@FILE.json`),
+        or the table key's structured form (format/SPEC.md §7.1), tagged by `kind`. Radii in µm.
+        A structured object that is not one of these is a 422 whose `detail` names the missing,
+        unknown or mistyped field.
+      oneOf:
+        - type: string
+        - $ref: '#/components/schemas/GammaDistribution'
+        - $ref: '#/components/schemas/ModifiedGammaDistribution'
+        - $ref: '#/components/schemas/LogNormalDistribution'
+        - $ref: '#/components/schemas/MonoDistribution'
+        - $ref: '#/components/schemas/MixtureDistribution'
+    GammaDistribution:
+      description: Hansen & Travis gamma distribution, truncated to [rmin_um, rmax_um].
+      type: object
+      additionalProperties: false
+      required: [kind, reff_um, veff, rmin_um, rmax_um]
+      properties:
+        kind:
+          type: string
+          enum: [gamma]
+        reff_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        veff:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        rmin_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        rmax_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+    ModifiedGammaDistribution:
+      description: Deirmendjian's modified gamma distribution (rc_um the mode radius), truncated to [rmin_um, rmax_um].
+      type: object
+      additionalProperties: false
+      required: [kind, rc_um, alpha, gamma, rmin_um, rmax_um]
+      properties:
+        kind:
+          type: string
+          enum: [modified_gamma]
+        rc_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        alpha:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        gamma:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        rmin_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        rmax_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+    LogNormalDistribution:
+      description: A sum of log-normal modes (relative weights), truncated to [rmin_um, rmax_um].
+      type: object
+      additionalProperties: false
+      required: [kind, modes, rmin_um, rmax_um]
+      properties:
+        kind:
+          type: string
+          enum: [log_normal]
+        modes:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [weight, rg_um, sigma_g]
+            properties:
+              weight:
+                type: number
+                minimum: 0
+              rg_um:
+                description: Median radius.
+                type: number
+                minimum: 0
+                exclusiveMinimum: true
+              sigma_g:
+                description: Geometric standard deviation.
+                type: number
+                minimum: 1
+                exclusiveMinimum: true
+        rmin_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+        rmax_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+    MonoDistribution:
+      description: Droplets all of one radius.
+      type: object
+      additionalProperties: false
+      required: [kind, r_um]
+      properties:
+        kind:
+          type: string
+          enum: [mono]
+        r_um:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+    MixtureDistribution:
+      description: A weighted sum of distributions (relative weights, each normalised to one droplet); mixtures nest at most 8 deep.
+      type: object
+      additionalProperties: false
+      required: [kind, components]
+      properties:
+        kind:
+          type: string
+          enum: [mixture]
+        components:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [weight, distribution]
+            properties:
+              weight:
+                type: number
+                minimum: 0
+              distribution:
+                $ref: '#/components/schemas/Distribution'
+    Index:
+      description: 'The droplets'' refractive index: `"water"` (the default), `"RE+IMi"` such as `"1.333+1e-8i"`, or structured, `{"kind": "constant", "re": 1.33, "im": 0}` or `{"kind": "water", "temperature_c": 10}`.'
+      oneOf:
+        - type: string
+        - type: object
+          additionalProperties: false
+          required: [kind, re, im]
+          properties:
+            kind:
+              type: string
+              enum: [constant]
+            re:
+              type: number
+              minimum: 0
+              exclusiveMinimum: true
+            im:
+              type: number
+              minimum: 0
+        - type: object
+          additionalProperties: false
+          required: [kind, temperature_c]
+          properties:
+            kind:
+              type: string
+              enum: [water]
+            temperature_c:
+              type: number
     LutRequest:
+      description: |
+        Each key at most once: a body that gives a key twice (at any depth) is a 422 whose
+        `pointer` names it.
       type: object
       additionalProperties: false
       required: [distribution, wavelengths_nm, angles_deg]
       properties:
         distribution:
-          description: |
-            The droplet size distribution, as the CLI writes it (e.g.
-            `gamma:reff_um=10,veff=0.1`), or a structured object.
-          oneOf:
-            - type: string
-            - type: object
+          $ref: '#/components/schemas/Distribution'
         wavelengths_nm:
           $ref: '#/components/schemas/Grid'
         angles_deg:
           $ref: '#/components/schemas/Grid'
         index:
-          description: '`"water"` (the default), `"RE+IMi"` such as `"1.333+1e-8i"`, or `{"kind": "constant", "re": 1.33, "im": 0}` / `{"kind": "water", "temperature_c": 10}`.'
-          oneOf:
-            - type: string
-            - type: object
+          $ref: '#/components/schemas/Index'
         temperature_c:
-          description: Water temperature for `index` water.
+          description: Water temperature for `index` `"water"` (10 °C by default). Refused beside a structured index, which carries its own.
           type: number
         medium_index:
           description: Real refractive index of the surrounding medium (default 1).
@@ -593,7 +823,7 @@ components:
           description: The request's estimated cost (422 on cost).
           type: number
         limit:
-          description: The configured limit it exceeds (422 on cost).
+          description: The configured limit it exceeds (422 on cost, 413 on the body, 414 on the URI, 431 on the request head).
           type: number
         unit:
           description: The unit of `estimate` and `limit`.

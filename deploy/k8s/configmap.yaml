@@ -19,6 +19,9 @@ data:
   GLORY_COMPUTE_BUDGET_SECONDS: "3600"
   GLORY_INLINE_SECONDS: "2"
   GLORY_REQUEST_TIMEOUT_S: "30"
+  # Seconds a connection may take to send a request head; idle connections close after it too,
+  # so an Ingress's idle upstream keep-alive should be shorter.
+  GLORY_HEADER_READ_TIMEOUT_S: "10"
   GLORY_SHUTDOWN_GRACE_S: "30"
   GLORY_LOG_FORMAT: "json"
   RUST_LOG: "info"

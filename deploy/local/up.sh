@@ -197,6 +197,9 @@ chmod 644 "$STATE/nginx/static/peer.bin"
   echo "  upstream glory {"
   for u in "${REPLICA_URLS[@]}"; do echo "    server ${u#http://} max_fails=1 fail_timeout=2s;"; done
   echo "    keepalive 64;"
+  # Idle upstream connections close before the replicas' header-read timeout (10 s) closes them,
+  # so nginx never sends a request on a connection that a replica is closing.
+  echo "    keepalive_timeout 5s;"
   echo "  }"
   echo "  server {"
   echo "    listen 127.0.0.1:$LB;"
