@@ -15,13 +15,15 @@
 //! computation already running ([`jobs`]) → persistent tier ([`store`]) → cost check against the
 //! budget → a computation on the bounded pool, shared by every identical request.
 //!
-//! Modules: [`config`] (flags and environment), [`auth`] (the optional bearer token),
+//! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
+//! header-read timeout, the head limits), [`auth`] (the optional bearer token),
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`], [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod auth;
 pub mod cache;
 pub mod config;
+pub mod conn;
 pub mod jobs;
 pub mod lut_source;
 pub mod metrics;
@@ -67,8 +69,13 @@ impl AppState {
     /// Opens the store named by `config` and sets up empty caches and pool.
     pub fn new(config: Config, source: Arc<dyn TableSource>) -> Result<AppState, StoreError> {
         let store = Store::open(&config.store)?;
+        Ok(AppState::with_store(config, source, store))
+    }
+
+    /// The same on a store opened already (`config.store` is then only a name).
+    pub fn with_store(config: Config, source: Arc<dyn TableSource>, store: Store) -> AppState {
         let budget = usize::try_from(config.memory_budget_bytes).unwrap_or(usize::MAX);
-        Ok(AppState(Arc::new(Inner {
+        AppState(Arc::new(Inner {
             cache: MemoryCache::new(budget),
             jobs: Jobs::new(config.workers, config.max_queue),
             store,
@@ -77,7 +84,7 @@ impl AppState {
             render_permits: Arc::new(tokio::sync::Semaphore::new(config.workers.max(1))),
             shutting_down: AtomicBool::new(false),
             config,
-        })))
+        }))
     }
 
     pub fn config(&self) -> &Config {
@@ -177,6 +184,7 @@ impl AppState {
                     id: id.clone(),
                     bytes,
                     table,
+                    stored: true,
                 });
                 self.remember(entry.clone());
                 Ok(Some(entry))
@@ -214,6 +222,7 @@ pub fn app(state: AppState) -> Router {
             timeout,
         ))
         .layer(tower_http::catch_panic::CatchPanicLayer::new())
+        .layer(axum::middleware::from_fn(conn::limit_head))
         .layer(axum::middleware::from_fn(problem::normalize))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
@@ -248,9 +257,20 @@ pub async fn serve_on(
         st.0.shutting_down.store(true, Ordering::Relaxed);
         tracing::info!("shutting down: no new connections");
     };
-    axum::serve(listener, app(state.clone()))
-        .with_graceful_shutdown(shutdown)
-        .await?;
+    // What a crash just before this start left is not yet old enough for `Store::open`'s sweep.
+    let store = state.store().clone();
+    let sweep = tokio::spawn(async move {
+        tokio::time::sleep(store::STAGING_MIN_AGE).await;
+        let _ = tokio::task::spawn_blocking(move || store.remove_stale_staging()).await;
+    });
+    conn::serve(
+        listener,
+        app(state.clone()),
+        state.config().header_read_timeout(),
+        shutdown,
+    )
+    .await;
+    sweep.abort();
     let grace = state.config().shutdown_grace();
     let left = state.jobs().drain(grace).await;
     if left > 0 {
