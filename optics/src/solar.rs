@@ -25,6 +25,17 @@ pub const ETR_WAVELENGTH_MIN_NM: f64 = 280.0;
 /// Longest wavelength of the embedded ETR table, nm.
 pub const ETR_WAVELENGTH_MAX_NM: f64 = 1100.0;
 
+/// `wavelength_nm` checked against the ETR table's domain, [`ETR_WAVELENGTH_MIN_NM`] to
+/// [`ETR_WAVELENGTH_MAX_NM`].
+fn check_etr_wavelength(wavelength_nm: f64) -> Result<f64, OpticsError> {
+    OpticsError::check_range(
+        "wavelength_nm",
+        wavelength_nm,
+        ETR_WAVELENGTH_MIN_NM,
+        ETR_WAVELENGTH_MAX_NM,
+    )
+}
+
 /// Lower end of the visible band over which [`BlackbodySun`] is matched to the ETR, nm (CIE range).
 pub const VISIBLE_MIN_NM: f64 = 380.0;
 /// Upper end of the visible band over which [`BlackbodySun`] is matched to the ETR, nm.
@@ -92,12 +103,7 @@ pub fn etr_table() -> &'static [(f64, f64)] {
 /// assert_eq!(e, 1.863);
 /// ```
 pub fn astm_g173_etr(wavelength_nm: f64) -> Result<f64, OpticsError> {
-    let w = OpticsError::check_range(
-        "wavelength_nm",
-        wavelength_nm,
-        ETR_WAVELENGTH_MIN_NM,
-        ETR_WAVELENGTH_MAX_NM,
-    )?;
+    let w = check_etr_wavelength(wavelength_nm)?;
     let t = etr_table();
     // Index of the first row with wavelength > w, in 1..=len.
     let hi = t.partition_point(|&(l, _)| l <= w);
@@ -191,12 +197,7 @@ impl BlackbodySun {
     /// Spectral irradiance, W m⁻² nm⁻¹, at `wavelength_nm` in `[280, 1100]` (the ETR's domain, so the
     /// two suns answer the same questions).
     pub fn irradiance(&self, wavelength_nm: f64) -> Result<f64, OpticsError> {
-        let w = OpticsError::check_range(
-            "wavelength_nm",
-            wavelength_nm,
-            ETR_WAVELENGTH_MIN_NM,
-            ETR_WAVELENGTH_MAX_NM,
-        )?;
+        let w = check_etr_wavelength(wavelength_nm)?;
         Ok(planck_spectral_radiance(w, self.temperature_k)? * self.scale_sr)
     }
 }
