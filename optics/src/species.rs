@@ -41,9 +41,9 @@ use crate::water;
 pub const DROPLET_TEMPERATURE_C: f64 = 5.0;
 
 /// Shortest wavelength accepted by [`Species::refractive_index`], nm (the water model's domain).
-pub const WAVELENGTH_MIN_NM: f64 = 200.0;
+pub const WAVELENGTH_MIN_NM: f64 = water::WAVELENGTH_MIN_NM;
 /// Longest wavelength accepted by [`Species::refractive_index`], nm.
-pub const WAVELENGTH_MAX_NM: f64 = 1100.0;
+pub const WAVELENGTH_MAX_NM: f64 = water::WAVELENGTH_MAX_NM;
 
 /// One of the seven particle species of the seed paper's Table 1.
 #[derive(
@@ -414,12 +414,7 @@ impl Species {
         wavelength_nm: f64,
         temperature_c: f64,
     ) -> Result<Complex64, OpticsError> {
-        OpticsError::check_range(
-            "wavelength_nm",
-            wavelength_nm,
-            WAVELENGTH_MIN_NM,
-            WAVELENGTH_MAX_NM,
-        )?;
+        water::check_wavelength(wavelength_nm)?;
         OpticsError::check_range(
             "temperature_c",
             temperature_c,

@@ -40,6 +40,17 @@ pub const WAVELENGTH_MIN_NM: f64 = 200.0;
 /// Longest wavelength of [`water_index`], nm (the IAPWS R9-97 limit; the κ table itself goes to 1200 nm).
 pub const WAVELENGTH_MAX_NM: f64 = 1100.0;
 
+/// `wavelength_nm` checked against the water model's domain, [`WAVELENGTH_MIN_NM`] to
+/// [`WAVELENGTH_MAX_NM`] (vacuum, nm).
+pub(crate) fn check_wavelength(wavelength_nm: f64) -> Result<f64, OpticsError> {
+    OpticsError::check_range(
+        "wavelength_nm",
+        wavelength_nm,
+        WAVELENGTH_MIN_NM,
+        WAVELENGTH_MAX_NM,
+    )
+}
+
 /// Coefficients `a0 … a7` of IAPWS R9-97 (the release's coefficient table).
 const A: [f64; 8] = [
     0.244_257_733,
@@ -147,12 +158,7 @@ pub fn liquid_water_density(t_c: f64) -> Result<f64, OpticsError> {
 /// Check values (tests/water.rs), 0 °C: 1.34459 / 1.33780 / 1.33568 / 1.33401 / 1.33148 at
 /// 400 / 500 / 550 / 600 / 700 nm, all reproduced to better than 1e-5.
 pub fn water_real_index(wavelength_nm: f64, temperature_c: f64) -> Result<f64, OpticsError> {
-    OpticsError::check_range(
-        "wavelength_nm",
-        wavelength_nm,
-        WAVELENGTH_MIN_NM,
-        WAVELENGTH_MAX_NM,
-    )?;
+    check_wavelength(wavelength_nm)?;
     let rho = liquid_water_density(temperature_c)?;
     iapws_r9_97(wavelength_nm * 1e-3, temperature_c + 273.15, rho)
 }
@@ -208,12 +214,7 @@ pub const HALE_QUERRY_1973: [(f64, f64); 34] = [
 /// dependence is modelled: κ of water changes by a few per cent per 10 K in the red (Pegau et al.
 /// 1997), far below what the glory can show.
 pub fn water_kappa(wavelength_nm: f64) -> Result<f64, OpticsError> {
-    let w = OpticsError::check_range(
-        "wavelength_nm",
-        wavelength_nm,
-        WAVELENGTH_MIN_NM,
-        WAVELENGTH_MAX_NM,
-    )?;
+    let w = check_wavelength(wavelength_nm)?;
     // First row whose wavelength is ≥ w; w ≥ 200 nm so the index is ≥ 0, and w ≤ 1100 < 1200 so it
     // is always found.
     let hi = HALE_QUERRY_1973
