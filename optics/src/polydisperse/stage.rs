@@ -188,22 +188,39 @@ impl Wavelength<'_> {
             batch.evaluate_intensities(&xs, self.m, table, i1, i2)?;
             return self.batched_panel(a, b, scratch);
         }
-        let q = 2 * j + N_CROSS;
+        self.kronrod_panel(a, b, scratch, |scratch, kron, gauss, one| {
+            let mut terms = 0;
+            for (r, wk, wg) in kronrod::nodes(a, b) {
+                let pdf = self.dist.pdf(r)?;
+                one.iter_mut().for_each(|v| *v = 0.0);
+                terms += self.add_radius(r, pdf, scratch, one)?;
+                for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&*one) {
+                    *k += wk * o;
+                    *g += wg * o;
+                }
+            }
+            Ok(terms)
+        })
+    }
+
+    /// One panel [a, b] from its (7, 15) sums K = Σ wₖ f(rₖ) and G = Σ w_g f(rₖ) over the nodes of
+    /// `kronrod::nodes`: `sums` adds them into `kron` and `gauss` (with `one` for a node's own f, all
+    /// 2j + [`N_CROSS`] long and zeroed) and returns the terms it took; [`Self::finish_panel`] makes
+    /// the panel, and the scratch gets its buffers back.
+    fn kronrod_panel(
+        &self,
+        a: f64,
+        b: f64,
+        scratch: &mut Scratch,
+        sums: impl FnOnce(&mut Scratch, &mut [f64], &mut [f64], &mut [f64]) -> Result<u64, OpticsError>,
+    ) -> Result<Panel, OpticsError> {
+        let q = 2 * self.angles.len() + N_CROSS;
         let mut kron = self.vecs.zeros(q);
         let (mut gauss, mut one) = (
             take_zeroed(&mut scratch.gauss, q),
             take_zeroed(&mut scratch.one, q),
         );
-        let mut terms = 0;
-        for (r, wk, wg) in kronrod::nodes(a, b) {
-            let pdf = self.dist.pdf(r)?;
-            one.iter_mut().for_each(|v| *v = 0.0);
-            terms += self.add_radius(r, pdf, scratch, &mut one)?;
-            for i in 0..q {
-                kron[i] += wk * one[i];
-                gauss[i] += wg * one[i];
-            }
-        }
+        let terms = sums(scratch, &mut kron, &mut gauss, &mut one)?;
         let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
         (scratch.gauss, scratch.one) = (gauss, one);
         Ok(panel)
@@ -230,33 +247,27 @@ impl Wavelength<'_> {
     /// `scratch.batch`.
     fn batched_panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
         let j = self.angles.len();
-        let q = 2 * j + N_CROSS;
-        let mut kron = self.vecs.zeros(q);
-        let (mut gauss, mut one) = (
-            take_zeroed(&mut scratch.gauss, q),
-            take_zeroed(&mut scratch.one, q),
-        );
-        let mut terms = 0;
-        let cs = scratch.batch.coefficients();
-        for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
-            let pdf = self.dist.pdf(*r)?;
-            let (s1, s2) = (&scratch.i1[i * j..][..j], &scratch.i2[i * j..][..j]);
-            terms += scratch.batch.terms_used()[i] as u64;
-            if *wg == 0.0 {
-                // A Kronrod-only node: straight into the Kronrod sums.
-                self.accumulate(*r, pdf * wk, c, s1, s2, &mut kron);
-                continue;
+        self.kronrod_panel(a, b, scratch, |scratch, kron, gauss, one| {
+            let mut terms = 0;
+            let cs = scratch.batch.coefficients();
+            for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
+                let pdf = self.dist.pdf(*r)?;
+                let (s1, s2) = (&scratch.i1[i * j..][..j], &scratch.i2[i * j..][..j]);
+                terms += scratch.batch.terms_used()[i] as u64;
+                if *wg == 0.0 {
+                    // A Kronrod-only node: straight into the Kronrod sums.
+                    self.accumulate(*r, pdf * wk, c, s1, s2, kron);
+                    continue;
+                }
+                one.iter_mut().for_each(|v| *v = 0.0);
+                self.accumulate(*r, pdf, c, s1, s2, one);
+                for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&*one) {
+                    *k += wk * o;
+                    *g += wg * o;
+                }
             }
-            one.iter_mut().for_each(|v| *v = 0.0);
-            self.accumulate(*r, pdf, c, s1, s2, &mut one);
-            for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&one) {
-                *k += wk * o;
-                *g += wg * o;
-            }
-        }
-        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
-        (scratch.gauss, scratch.one) = (gauss, one);
-        Ok(panel)
+            Ok(terms)
+        })
     }
 
     /// A panel from its Kronrod and Gauss sums: the error estimate |K15 − G7| of i₁ + i₂ at the
