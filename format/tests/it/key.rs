@@ -2,8 +2,7 @@
 //! change to any field beyond the 12-digit rounding gives another.
 
 use glory_format::{
-    DistributionSpec, Grid, IndexModel, LogNormalMode, MixtureComponent, Precision, TableId,
-    TableKey,
+    DistributionSpec, Grid, IndexModel, MixtureComponent, Precision, TableId, TableKey,
 };
 use proptest::prelude::*;
 
@@ -104,18 +103,7 @@ fn mixture_and_mode_order_and_weight_scale_do_not_matter() {
     c.distribution = mix(vec![(0.25, 10.0), (0.75, 5.0)]);
     assert_ne!(a.id(), c.id());
 
-    let ln = |m: Vec<(f64, f64, f64)>| DistributionSpec::LogNormal {
-        modes: m
-            .into_iter()
-            .map(|(weight, rg_um, sigma_g)| LogNormalMode {
-                weight,
-                rg_um,
-                sigma_g,
-            })
-            .collect(),
-        rmin_um: 0.1,
-        rmax_um: 50.0,
-    };
+    let ln = |m: Vec<(f64, f64, f64)>| crate::key_rules::log_normal(&m);
     let mut d = base();
     d.distribution = ln(vec![(2.0, 3.0, 1.5), (2.0, 8.0, 1.3)]);
     let mut e = base();

@@ -28,7 +28,8 @@ fn modified_gamma(rc_um: f64, alpha: f64, gamma: f64) -> DistributionSpec {
     }
 }
 
-fn log_normal(modes: &[(f64, f64, f64)]) -> DistributionSpec {
+/// A log-normal distribution of `modes` (weight, r_g µm, σ_g) over 0.1–50 µm.
+pub fn log_normal(modes: &[(f64, f64, f64)]) -> DistributionSpec {
     DistributionSpec::LogNormal {
         modes: modes
             .iter()

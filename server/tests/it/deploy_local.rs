@@ -820,12 +820,7 @@ async fn a_full_disk_under_the_local_store_gives_a_clear_error_not_a_crash() {
         }
     };
 
-    let r = http
-        .post(format!("{base}/v1/luts"))
-        .json(&cheap(9))
-        .send()
-        .await
-        .unwrap();
+    let r = crate::support::post_json(&http, &base, &cheap(9)).await;
     assert_eq!(r.status(), 200, "computed and served from memory");
     let id = id_of(&r);
     let bytes = r.bytes().await.unwrap();
@@ -865,12 +860,7 @@ async fn a_full_disk_under_the_local_store_gives_a_clear_error_not_a_crash() {
     std::fs::remove_file(&filler).unwrap();
     let r = http.get(format!("{base}/readyz")).send().await.unwrap();
     assert_eq!(r.text().await.unwrap(), "ready\n");
-    let r = http
-        .post(format!("{base}/v1/luts"))
-        .json(&cheap(10))
-        .send()
-        .await
-        .unwrap();
+    let r = crate::support::post_json(&http, &base, &cheap(10)).await;
     assert_eq!(r.status(), 200);
     let id2 = id_of(&r);
     let on_disk = std::fs::read(store.join("luts").join(format!("{id2}.glorylut"))).unwrap();

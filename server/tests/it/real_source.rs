@@ -42,12 +42,7 @@ async fn real_tables_round_trip_with_the_cli_ids() {
     let (base, _stop) = start(dir.path(), 2.0).await;
     let http = reqwest::Client::new();
 
-    let resp = http
-        .post(format!("{base}/v1/luts"))
-        .json(&small())
-        .send()
-        .await
-        .unwrap();
+    let resp = crate::support::post_json(&http, &base, &small()).await;
     assert_eq!(resp.status(), 200, "{:?}", resp.text().await);
     let location = resp.headers()["location"].to_str().unwrap().to_string();
     let bytes = resp.bytes().await.unwrap();
@@ -126,12 +121,7 @@ async fn long_requests_become_jobs_that_finish() {
     let dir = tempfile::tempdir().unwrap();
     let (base, _stop) = start(dir.path(), 0.0).await;
     let http = reqwest::Client::new();
-    let r = http
-        .post(format!("{base}/v1/luts"))
-        .json(&small())
-        .send()
-        .await
-        .unwrap();
+    let r = crate::support::post_json(&http, &base, &small()).await;
     assert_eq!(r.status(), 202);
     let job_url = r.headers()["location"].to_str().unwrap().to_string();
     let accepted: Value = r.json().await.unwrap();
@@ -207,12 +197,7 @@ async fn field_problems_print_numbers_short_and_offer_no_file() {
             "file",
         ),
     ] {
-        let r = http
-            .post(format!("{base}/v1/luts"))
-            .json(&body)
-            .send()
-            .await
-            .unwrap();
+        let r = crate::support::post_json(&http, &base, &body).await;
         assert_eq!(r.status(), 422);
         let p: Value = r.json().await.unwrap();
         assert_eq!(p["pointer"], pointer, "{p}");
