@@ -84,6 +84,32 @@ impl MulAdd for Plain {
     }
 }
 
+/// Order n's terms of S1 = Σ (2n+1)/(n(n+1)) (aₙπₙ + bₙτₙ) and S2 = Σ (2n+1)/(n(n+1)) (aₙτₙ + bₙπₙ)
+/// (BH 4.74) added to the sums `s` (S1 re, im, S2 re, im) at one angle, from `o`'s cₙaₙ, cₙbₙ and
+/// `p` = πₙ, `tau` = τₙ there.
+#[inline(always)]
+fn add_order<M: MulAdd>(o: &Order, p: f64, tau: f64, s: [f64; 4]) -> [f64; 4] {
+    [
+        M::ma(o.ar, p, M::ma(o.br, tau, s[0])),
+        M::ma(o.ai, p, M::ma(o.bi, tau, s[1])),
+        M::ma(o.ar, tau, M::ma(o.br, p, s[2])),
+        M::ma(o.ai, tau, M::ma(o.bi, p, s[3])),
+    ]
+}
+
+/// The same order's terms at −μ from πₙ(μ), τₙ(μ) (`p`, `tau`), added to the sums `s` (S1 re, im,
+/// S2 re, im) there: S1(−μ) = Σ σₙcₙ (aₙπₙ − bₙτₙ), S2(−μ) = Σ σₙcₙ (bₙπₙ − aₙτₙ) (BH 4.74 with
+/// πₙ(−μ) = σₙπₙ(μ), τₙ(−μ) = −σₙτₙ(μ)).
+#[inline(always)]
+fn add_order_mirrored<M: MulAdd>(o: &Order, p: f64, tau: f64, s: [f64; 4]) -> [f64; 4] {
+    [
+        M::ma(o.sar, p, M::ma(-o.sbr, tau, s[0])),
+        M::ma(o.sai, p, M::ma(-o.sbi, tau, s[1])),
+        M::ma(o.sbr, p, M::ma(-o.sar, tau, s[2])),
+        M::ma(o.sbi, p, M::ma(-o.sai, tau, s[3])),
+    ]
+}
+
 /// S1, S2 at two blocks of W cosines of either sign, each with its own recurrence: (s1 re, im,
 /// s2 re, im) for block a, then for block b. Two independent blocks give the vectoriser the same
 /// eight accumulators as [`block_pair`], which it turns into full-width vector code; a kernel with the
@@ -101,19 +127,15 @@ fn block_single2<M: MulAdd, const W: usize>(
         for j in 0..W {
             let p = pa[j];
             let tau = M::ma(o.n * mu_a[j], p, -o.n1 * pa1[j]);
-            s[0][j] = M::ma(o.ar, p, M::ma(o.br, tau, s[0][j]));
-            s[1][j] = M::ma(o.ai, p, M::ma(o.bi, tau, s[1][j]));
-            s[2][j] = M::ma(o.ar, tau, M::ma(o.br, p, s[2][j]));
-            s[3][j] = M::ma(o.ai, tau, M::ma(o.bi, p, s[3][j]));
+            [s[0][j], s[1][j], s[2][j], s[3][j]] =
+                add_order::<M>(o, p, tau, [s[0][j], s[1][j], s[2][j], s[3][j]]);
             let next = M::ma(o.alpha * mu_a[j], p, -o.beta * pa1[j]);
             pa1[j] = p;
             pa[j] = next;
             let q = pb[j];
             let tau = M::ma(o.n * mu_b[j], q, -o.n1 * pb1[j]);
-            s[4][j] = M::ma(o.ar, q, M::ma(o.br, tau, s[4][j]));
-            s[5][j] = M::ma(o.ai, q, M::ma(o.bi, tau, s[5][j]));
-            s[6][j] = M::ma(o.ar, tau, M::ma(o.br, q, s[6][j]));
-            s[7][j] = M::ma(o.ai, tau, M::ma(o.bi, q, s[7][j]));
+            [s[4][j], s[5][j], s[6][j], s[7][j]] =
+                add_order::<M>(o, q, tau, [s[4][j], s[5][j], s[6][j], s[7][j]]);
             let next = M::ma(o.alpha * mu_b[j], q, -o.beta * pb1[j]);
             pb1[j] = q;
             pb[j] = next;
@@ -132,14 +154,10 @@ fn block_pair<M: MulAdd, const W: usize>(orders: &[Order], mu: &[f64; W]) -> [[f
         for j in 0..W {
             let p = pi[j];
             let tau = M::ma(o.n * mu[j], p, -o.n1 * pim1[j]);
-            s[0][j] = M::ma(o.ar, p, M::ma(o.br, tau, s[0][j]));
-            s[1][j] = M::ma(o.ai, p, M::ma(o.bi, tau, s[1][j]));
-            s[2][j] = M::ma(o.ar, tau, M::ma(o.br, p, s[2][j]));
-            s[3][j] = M::ma(o.ai, tau, M::ma(o.bi, p, s[3][j]));
-            s[4][j] = M::ma(o.sar, p, M::ma(-o.sbr, tau, s[4][j]));
-            s[5][j] = M::ma(o.sai, p, M::ma(-o.sbi, tau, s[5][j]));
-            s[6][j] = M::ma(o.sbr, p, M::ma(-o.sar, tau, s[6][j]));
-            s[7][j] = M::ma(o.sbi, p, M::ma(-o.sai, tau, s[7][j]));
+            [s[0][j], s[1][j], s[2][j], s[3][j]] =
+                add_order::<M>(o, p, tau, [s[0][j], s[1][j], s[2][j], s[3][j]]);
+            [s[4][j], s[5][j], s[6][j], s[7][j]] =
+                add_order_mirrored::<M>(o, p, tau, [s[4][j], s[5][j], s[6][j], s[7][j]]);
             let next = M::ma(o.alpha * mu[j], p, -o.beta * pim1[j]);
             pim1[j] = p;
             pi[j] = next;
@@ -164,14 +182,10 @@ fn block_pair_table<M: MulAdd, const W: usize>(
         let ta: &[f64; W] = table.tau[row..row + W].try_into().expect("padded row");
         for j in 0..W {
             let (p, tau) = (pi[j], ta[j]);
-            s[0][j] = M::ma(o.ar, p, M::ma(o.br, tau, s[0][j]));
-            s[1][j] = M::ma(o.ai, p, M::ma(o.bi, tau, s[1][j]));
-            s[2][j] = M::ma(o.ar, tau, M::ma(o.br, p, s[2][j]));
-            s[3][j] = M::ma(o.ai, tau, M::ma(o.bi, p, s[3][j]));
-            s[4][j] = M::ma(o.sar, p, M::ma(-o.sbr, tau, s[4][j]));
-            s[5][j] = M::ma(o.sai, p, M::ma(-o.sbi, tau, s[5][j]));
-            s[6][j] = M::ma(o.sbr, p, M::ma(-o.sar, tau, s[6][j]));
-            s[7][j] = M::ma(o.sbi, p, M::ma(-o.sai, tau, s[7][j]));
+            [s[0][j], s[1][j], s[2][j], s[3][j]] =
+                add_order::<M>(o, p, tau, [s[0][j], s[1][j], s[2][j], s[3][j]]);
+            [s[4][j], s[5][j], s[6][j], s[7][j]] =
+                add_order_mirrored::<M>(o, p, tau, [s[4][j], s[5][j], s[6][j], s[7][j]]);
         }
     }
     s
