@@ -15,6 +15,40 @@ use crate::simd::{self, Level};
 /// angle's σₙ the pairs kernel applies as a sign).
 type Row = [f64; 4];
 
+/// One order's terms of one sphere's S₊, S₋ at one angle added to its sums `s` (S₊ re, im, S₋ re,
+/// im): S₊ += ½cₙ(aₙ + bₙ)·u, S₋ += ½cₙ(aₙ − bₙ)·v, with the `row` ½cₙ(aₙ + bₙ), ½cₙ(aₙ − bₙ) and
+/// u = πₙ + τₙ, v = πₙ − τₙ (BH 4.74 as S1 ± S2, MIEV0). At the mirrored angle of a pair, where
+/// πₙ ± τₙ turn into σₙ(πₙ ∓ τₙ) (BH 4.48), the pairs kernel passes (v, u) and the row times σₙ.
+#[inline(always)]
+fn add_row<M: MulAdd>(row: Row, u: f64, v: f64, s: [f64; 4]) -> [f64; 4] {
+    let [pr, pi, mr, mi] = row;
+    [
+        M::ma(pr, u, s[0]),
+        M::ma(pi, u, s[1]),
+        M::ma(mr, v, s[2]),
+        M::ma(mi, v, s[3]),
+    ]
+}
+
+/// One order's u = πₙ + τₙ and v = πₙ − τₙ at W columns of a block, from its rows `tab` (u's
+/// `PAD` values, then v's).
+#[inline(always)]
+fn table_rows<const W: usize>(tab: &[f64]) -> ([f64; W], [f64; W]) {
+    (
+        std::array::from_fn(|j| tab[j]),
+        std::array::from_fn(|j| tab[PAD + j]),
+    )
+}
+
+/// S1 = S₊ + S₋, S2 = S₊ − S₋ from the sums `s` (S₊ re, im, S₋ re, im) of one angle.
+#[inline(always)]
+fn s1_s2(s: [f64; 4]) -> (Complex64, Complex64) {
+    (
+        Complex64::new(s[0] + s[2], s[1] + s[3]),
+        Complex64::new(s[0] - s[2], s[1] - s[3]),
+    )
+}
+
 /// Where a batch's sums go (sphere-major: sphere i's angles at `i·A..(i+1)·A`, A = the table's
 /// angles, in the angle set's order): S1 and S2, or only |S1|² and |S2|², which is all a table of
 /// intensities needs (half the stores, and no second pass over the amplitudes to square them).
@@ -49,17 +83,15 @@ impl Output<'_> {
             Output::Amplitudes(a1, a2) => {
                 let (o1, o2) = (&mut a1[start..start + W], &mut a2[start..start + W]);
                 for j in 0..W {
-                    o1[k(j)] = Complex64::new(s[0][j] + s[2][j], s[1][j] + s[3][j]);
-                    o2[k(j)] = Complex64::new(s[0][j] - s[2][j], s[1][j] - s[3][j]);
+                    (o1[k(j)], o2[k(j)]) = s1_s2([s[0][j], s[1][j], s[2][j], s[3][j]]);
                 }
             }
             Output::Intensities(i1, i2) => {
                 let (o1, o2) = (&mut i1[start..start + W], &mut i2[start..start + W]);
                 for j in 0..W {
-                    let (pr, pi) = (s[0][j] + s[2][j], s[1][j] + s[3][j]);
-                    let (mr, mi) = (s[0][j] - s[2][j], s[1][j] - s[3][j]);
-                    o1[k(j)] = pr * pr + pi * pi;
-                    o2[k(j)] = mr * mr + mi * mi;
+                    let (s1, s2) = s1_s2([s[0][j], s[1][j], s[2][j], s[3][j]]);
+                    o1[k(j)] = s1.norm_sqr();
+                    o2[k(j)] = s2.norm_sqr();
                 }
             }
         }
@@ -121,21 +153,61 @@ fn columns<const W: usize, const WT: usize>(count: usize) -> impl Iterator<Item 
 /// for 600 angles, streamed from L3 for every group.)
 const ORDER_CHUNK: usize = 64;
 
+/// What a kernel reads for one chunk of orders of a group of spheres: `rows[n·stride + r]` the
+/// coefficients of sphere r at the chunk's order n + 1 (0-based n), `terms` orders of them, and
+/// `block` the block's table from the chunk's first order, at the first of the kernel's columns.
+#[derive(Clone, Copy)]
+struct OrderChunk<'a> {
+    rows: &'a [Row],
+    stride: usize,
+    terms: usize,
+    block: &'a [f64],
+}
+
+impl<'a> OrderChunk<'a> {
+    /// The kernel's steps over the chunk, P orders at a time: the P orders' table rows (2·PAD values
+    /// each, πₙ + τₙ then πₙ − τₙ) and coefficient rows (`stride` each). Iterators only in the
+    /// kernels' loop: a bounds check there would make LLVM store the accumulators to memory at
+    /// every order (measured: it then ran slower than the recurrence).
+    #[inline(always)]
+    fn steps<const P: usize>(self) -> impl Iterator<Item = (&'a [f64], &'a [Row])> {
+        self.block
+            .chunks_exact(P * 2 * PAD)
+            .zip(self.rows.chunks_exact(P * self.stride))
+            .take(self.terms.div_ceil(P))
+    }
+}
+
+/// Where a kernel's sums go: the `len` spheres of group `g` (of R), at the columns `at..at + W` of
+/// their kind in `table`.
+#[derive(Clone, Copy)]
+struct Place<'a> {
+    table: &'a BatchTable,
+    g: usize,
+    len: usize,
+    at: usize,
+}
+
+impl Place<'_> {
+    /// The group's spheres' sums, each with the index of its first output (sphere-major, as
+    /// [`Output`]).
+    #[inline(always)]
+    fn spheres<T, const R: usize>(self, s: &[T; R]) -> impl Iterator<Item = (usize, &T)> {
+        let a = self.table.angles;
+        s.iter()
+            .enumerate()
+            .take(self.len)
+            .map(move |(r, sr)| ((self.g * R + r) * a, sr))
+    }
+}
+
 /// The two kinds of column a block holds: their kernel, its sums and where they are stored.
 trait Kind<M: MulAdd, const W: usize, const R: usize> {
     /// A kernel's sums for its R spheres.
     type Acc: Copy;
     const ZERO: Self::Acc;
-    fn kernel(rows: &[Row], stride: usize, terms: usize, block: &[f64], s: Self::Acc) -> Self::Acc;
-    #[allow(clippy::too_many_arguments)]
-    fn store(
-        s: &Self::Acc,
-        len: usize,
-        g: usize,
-        at: usize,
-        table: &BatchTable,
-        out: &mut Output<'_>,
-    );
+    fn kernel(chunk: OrderChunk<'_>, s: Self::Acc) -> Self::Acc;
+    fn store(s: &Self::Acc, to: Place<'_>, out: &mut Output<'_>);
 }
 
 /// Angles without a mirrored partner.
@@ -146,33 +218,16 @@ struct Pairs;
 impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
     type Acc = [[[f64; W]; 4]; R];
     const ZERO: Self::Acc = [[[0.0; W]; 4]; R];
-    /// W angles × R spheres, `rows[n·stride + r]` the coefficients of sphere r at order n+1, `block`
-    /// the block's table from the first of the W columns; adds to `s` (S₊ re, im, S₋ re, im) per
-    /// sphere. Iterators only in the loop: a bounds check there would make LLVM store the
-    /// accumulators to memory at every order (measured: it then ran slower than the recurrence).
+    /// W angles × R spheres over the `chunk`; adds to `s` (S₊ re, im, S₋ re, im) per sphere.
     #[inline(always)]
-    fn kernel(
-        rows: &[Row],
-        stride: usize,
-        terms: usize,
-        block: &[f64],
-        mut s: Self::Acc,
-    ) -> Self::Acc {
-        for (tab, c) in block
-            .chunks_exact(2 * PAD)
-            .zip(rows.chunks_exact(stride))
-            .take(terms)
-        {
+    fn kernel(chunk: OrderChunk<'_>, mut s: Self::Acc) -> Self::Acc {
+        for (tab, c) in chunk.steps::<1>() {
             let c = &c[..R];
-            let u: [f64; W] = std::array::from_fn(|j| tab[j]);
-            let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-            for (sr, cr) in s.iter_mut().zip(c) {
-                let [pr, pi, mr, mi] = *cr;
+            let (u, v) = table_rows::<W>(tab);
+            for (sr, &row) in s.iter_mut().zip(c) {
                 for j in 0..W {
-                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
+                    [sr[0][j], sr[1][j], sr[2][j], sr[3][j]] =
+                        add_row::<M>(row, u[j], v[j], [sr[0][j], sr[1][j], sr[2][j], sr[3][j]]);
                 }
             }
         }
@@ -181,31 +236,22 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Singles {
     /// S1 = S₊ + S₋, S2 = S₊ − S₋ (the ½ is in the rows) of the `len` spheres of group `g` at the
     /// singles `at..at + W`.
     #[inline(always)]
-    fn store(
-        s: &Self::Acc,
-        len: usize,
-        g: usize,
-        at: usize,
-        table: &BatchTable,
-        out: &mut Output<'_>,
-    ) {
-        let a = table.angles;
+    fn store(s: &Self::Acc, to: Place<'_>, out: &mut Output<'_>) {
+        let (table, at) = (to.table, to.at);
         // The usual case, the singles in the angle set's order or its reverse (a request sorted up,
         // Chebyshev nodes from 180° down): W consecutive outputs.
         if let Some(down) = table.singles_run
             && at + W <= table.singles.len()
         {
             let first = table.singles[at];
-            for (r, sr) in s.iter().enumerate().take(len) {
-                out.put_run((g * R + r) * a + first, down, sr);
+            for (base, sr) in to.spheres(s) {
+                out.put_run(base + first, down, sr);
             }
             return;
         }
-        for (r, sr) in s.iter().enumerate().take(len) {
-            let base = (g * R + r) * a;
+        for (base, sr) in to.spheres(s) {
             for (j, &i) in table.singles.iter().skip(at).take(W).enumerate() {
-                let s1 = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-                let s2 = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+                let (s1, s2) = s1_s2([sr[0][j], sr[1][j], sr[2][j], sr[3][j]]);
                 out.put(base + i, s1, s2);
             }
         }
@@ -218,47 +264,31 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
     /// As the singles kernel, with S₊, S₋ at −μ after those at +μ (8 per sphere); orders two at a
     /// time, n odd (σ = +1) then n + 1 (σ = −1), so a sphere's rows are zero one order past its terms.
     #[inline(always)]
-    fn kernel(
-        rows: &[Row],
-        stride: usize,
-        terms: usize,
-        block: &[f64],
-        mut s: Self::Acc,
-    ) -> Self::Acc {
-        for (tab, c) in block
-            .chunks_exact(4 * PAD)
-            .zip(rows.chunks_exact(2 * stride))
-            .take(terms.div_ceil(2))
-        {
+    fn kernel(chunk: OrderChunk<'_>, mut s: Self::Acc) -> Self::Acc {
+        let stride = chunk.stride;
+        for (tab, c) in chunk.steps::<2>() {
             let (odd, even) = (&c[..R], &c[stride..stride + R]);
-            let u: [f64; W] = std::array::from_fn(|j| tab[j]);
-            let v: [f64; W] = std::array::from_fn(|j| tab[PAD + j]);
-            for (sr, cr) in s.iter_mut().zip(odd) {
-                let [pr, pi, mr, mi] = *cr;
+            let (u, v) = table_rows::<W>(tab);
+            for (sr, &row) in s.iter_mut().zip(odd) {
                 for j in 0..W {
-                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
-                    sr[4][j] = M::ma(pr, v[j], sr[4][j]);
-                    sr[5][j] = M::ma(pi, v[j], sr[5][j]);
-                    sr[6][j] = M::ma(mr, u[j], sr[6][j]);
-                    sr[7][j] = M::ma(mi, u[j], sr[7][j]);
+                    [sr[0][j], sr[1][j], sr[2][j], sr[3][j]] =
+                        add_row::<M>(row, u[j], v[j], [sr[0][j], sr[1][j], sr[2][j], sr[3][j]]);
+                    [sr[4][j], sr[5][j], sr[6][j], sr[7][j]] =
+                        add_row::<M>(row, v[j], u[j], [sr[4][j], sr[5][j], sr[6][j], sr[7][j]]);
                 }
             }
-            let u: [f64; W] = std::array::from_fn(|j| tab[2 * PAD + j]);
-            let v: [f64; W] = std::array::from_fn(|j| tab[3 * PAD + j]);
-            for (sr, cr) in s.iter_mut().zip(even) {
-                let [pr, pi, mr, mi] = *cr;
+            let (u, v) = table_rows::<W>(&tab[2 * PAD..]);
+            for (sr, &row) in s.iter_mut().zip(even) {
+                let mirrored = row.map(|c| -c);
                 for j in 0..W {
-                    sr[0][j] = M::ma(pr, u[j], sr[0][j]);
-                    sr[1][j] = M::ma(pi, u[j], sr[1][j]);
-                    sr[2][j] = M::ma(mr, v[j], sr[2][j]);
-                    sr[3][j] = M::ma(mi, v[j], sr[3][j]);
-                    sr[4][j] = M::ma(-pr, v[j], sr[4][j]);
-                    sr[5][j] = M::ma(-pi, v[j], sr[5][j]);
-                    sr[6][j] = M::ma(-mr, u[j], sr[6][j]);
-                    sr[7][j] = M::ma(-mi, u[j], sr[7][j]);
+                    [sr[0][j], sr[1][j], sr[2][j], sr[3][j]] =
+                        add_row::<M>(row, u[j], v[j], [sr[0][j], sr[1][j], sr[2][j], sr[3][j]]);
+                    [sr[4][j], sr[5][j], sr[6][j], sr[7][j]] = add_row::<M>(
+                        mirrored,
+                        v[j],
+                        u[j],
+                        [sr[4][j], sr[5][j], sr[6][j], sr[7][j]],
+                    );
                 }
             }
         }
@@ -266,23 +296,12 @@ impl<M: MulAdd, const W: usize, const R: usize> Kind<M, W, R> for Pairs {
     }
     /// As for the singles: +μ at the pair's first index, −μ at its second.
     #[inline(always)]
-    fn store(
-        s: &Self::Acc,
-        len: usize,
-        g: usize,
-        at: usize,
-        table: &BatchTable,
-        out: &mut Output<'_>,
-    ) {
-        let a = table.angles;
-        for (r, sr) in s.iter().enumerate().take(len) {
-            let base = (g * R + r) * a;
-            for (j, &(lo, hi)) in table.pairs.iter().skip(at).take(W).enumerate() {
-                let s1 = Complex64::new(sr[0][j] + sr[2][j], sr[1][j] + sr[3][j]);
-                let s2 = Complex64::new(sr[0][j] - sr[2][j], sr[1][j] - sr[3][j]);
+    fn store(s: &Self::Acc, to: Place<'_>, out: &mut Output<'_>) {
+        for (base, sr) in to.spheres(s) {
+            for (j, &(lo, hi)) in to.table.pairs.iter().skip(to.at).take(W).enumerate() {
+                let (s1, s2) = s1_s2([sr[0][j], sr[1][j], sr[2][j], sr[3][j]]);
                 out.put(base + lo, s1, s2);
-                let s1 = Complex64::new(sr[4][j] + sr[6][j], sr[5][j] + sr[7][j]);
-                let s2 = Complex64::new(sr[4][j] - sr[6][j], sr[5][j] - sr[7][j]);
+                let (s1, s2) = s1_s2([sr[4][j], sr[5][j], sr[6][j], sr[7][j]]);
                 out.put(base + hi, s1, s2);
             }
         }
@@ -321,13 +340,18 @@ fn column_run<M: MulAdd, K: Kind<M, W, R>, const W: usize, const R: usize>(
         for ((g, _, terms), a) in groups::<R>(used).zip(acc.iter_mut()) {
             if terms > k0 {
                 let n = (terms - k0).min(ORDER_CHUNK);
-                let rows = &src.rows[k0 * stride + g * R..];
-                *a = K::kernel(rows, stride, n, &block[col + k0 * 2 * PAD..], *a);
+                let chunk = OrderChunk {
+                    rows: &src.rows[k0 * stride + g * R..],
+                    stride,
+                    terms: n,
+                    block: &block[col + k0 * 2 * PAD..],
+                };
+                *a = K::kernel(chunk, *a);
             }
         }
     }
     for ((g, len, _), a) in groups::<R>(used).zip(acc.iter()) {
-        K::store(a, len, g, at, table, out);
+        K::store(a, Place { table, g, len, at }, out);
     }
 }
 
