@@ -11,13 +11,18 @@ use crate::table::{Moments, Table};
 
 /// A key for `nw` wavelengths evenly spaced over 400..=800 nm and `na` angles over 0..=180°.
 pub fn key(nw: usize, na: usize, precision: Precision) -> TableKey {
-    let grid = |a: f64, b: f64, n: usize| {
-        crate::Grid::Range {
-            start: a,
-            stop: b,
-            count: n,
+    // `n` points from `a` to `b`, or the one point `single` when n is 1.
+    let grid = |a: f64, b: f64, n: usize, single: f64| {
+        if n == 1 {
+            vec![single]
+        } else {
+            crate::Grid::Range {
+                start: a,
+                stop: b,
+                count: n,
+            }
+            .expand()
         }
-        .expand()
     };
     TableKey {
         distribution: DistributionSpec::Gamma {
@@ -26,20 +31,12 @@ pub fn key(nw: usize, na: usize, precision: Precision) -> TableKey {
             rmin_um: 0.5,
             rmax_um: 60.0,
         },
-        wavelengths_nm: if nw == 1 {
-            vec![550.0]
-        } else {
-            grid(400.0, 800.0, nw)
-        },
+        wavelengths_nm: grid(400.0, 800.0, nw, 550.0),
         index: IndexModel::Water {
             temperature_c: 10.0,
         },
         medium_index: 1.0,
-        angles_deg: if na == 1 {
-            vec![180.0]
-        } else {
-            grid(0.0, 180.0, na)
-        },
+        angles_deg: grid(0.0, 180.0, na, 180.0),
         tolerance: 1e-6,
         precision,
         engine_version: "synthetic 1".to_string(),
