@@ -3,7 +3,7 @@
 # bucket on it, and nginx in front of them as the load balancer. Waits until all are ready and
 # prints the load balancer's base URL as the LAST line of stdout (everything else goes to stderr).
 #
-# Contract (issue 8): `deploy/local/up.sh` then `deploy/local/down.sh` stops everything it started
+# Contract: `deploy/local/up.sh` then `deploy/local/down.sh` stops everything it started
 # and removes its temporary state.
 #
 # Inputs (all optional):

@@ -1,6 +1,6 @@
 //! The table builder against the machine's arithmetic limit for the work it counts, both measured in
-//! the same run, one after the other, several times (issue 3: "within 3× of the machine's arithmetic
-//! limit for the (term × angle × radius) work the builder actually does").
+//! the same run, one after the other, several times (the goal: within 3× of the machine's arithmetic
+//! limit for the (term × angle × radius) work the builder actually does).
 //!
 //! Each round: the FMA peak of one thread (`common/fma.rs`: 16 independent chains of 512-bit FMAs on
 //! registers, flops per second, the best of three), then the glory slice (gamma r_eff = 10 µm, v_eff = 0.1, m =

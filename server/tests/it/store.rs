@@ -29,11 +29,7 @@ async fn a_restarted_server_serves_from_the_store_without_computing() {
     let a = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
     let r = a.post(&small_body(), None).await;
     assert_eq!(r.status(), 200);
-    let id = r.headers()["etag"]
-        .to_str()
-        .unwrap()
-        .trim_matches('"')
-        .to_string();
+    let id = crate::support::etag_id(&r);
     let bytes = r.bytes().await.unwrap();
     assert_eq!(a.metric("glory_tables_computed_total").await, 1.0);
     a.stop().await;
@@ -75,11 +71,7 @@ async fn a_corrupt_entry_is_detected_removed_and_recomputed() {
     let dir = tempfile::tempdir().unwrap();
     let a = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
     let r = a.post(&small_body(), None).await;
-    let id = r.headers()["etag"]
-        .to_str()
-        .unwrap()
-        .trim_matches('"')
-        .to_string();
+    let id = crate::support::etag_id(&r);
     let good = r.bytes().await.unwrap();
     a.stop().await;
 
@@ -234,11 +226,7 @@ async fn if_none_match_on_a_corrupt_entry_is_404_and_removes_it() {
     let dir = tempfile::tempdir().unwrap();
     let a = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
     let r = a.post(&small_body(), None).await;
-    let id = r.headers()["etag"]
-        .to_str()
-        .unwrap()
-        .trim_matches('"')
-        .to_string();
+    let id = crate::support::etag_id(&r);
     a.stop().await;
     let path = entry_path(dir.path(), &id);
     let mut bytes = std::fs::read(&path).unwrap();
@@ -377,11 +365,7 @@ async fn a_store_with_room_for_small_writes_only_stays_degraded_and_posts_say_no
     let r = s.post(&small_body(), None).await;
     assert_eq!(r.status(), 200, "computed and served from memory");
     assert_eq!(r.headers()["glory-stored"], "false");
-    let id = r.headers()["etag"]
-        .to_str()
-        .unwrap()
-        .trim_matches('"')
-        .to_string();
+    let id = crate::support::etag_id(&r);
     let bytes = r.bytes().await.unwrap();
     assert!(bytes.len() > 1024, "a table is larger than the room left");
     // Served from memory, still saying so.

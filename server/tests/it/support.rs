@@ -47,6 +47,15 @@ pub fn cost(nw: usize, na: usize) -> f64 {
     (nw * na) as f64 * SyntheticSource::RADII_X_TERMS
 }
 
+/// The table id a response's `ETag` names (the tag without its quotes).
+pub fn etag_id(resp: &reqwest::Response) -> String {
+    resp.headers()["etag"]
+        .to_str()
+        .unwrap()
+        .trim_matches('"')
+        .to_string()
+}
+
 /// `POST {base}/v1/luts` with `body` as JSON, through `http`.
 pub async fn post_json(http: &reqwest::Client, base: &str, body: &Value) -> reqwest::Response {
     http.post(format!("{base}/v1/luts"))
