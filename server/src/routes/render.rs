@@ -85,19 +85,20 @@ pub async fn get(
         }
     }
     let ids: Vec<&str> = prepared.iter().map(|p| p.id.as_str()).collect();
-    let key = picture_key(&ids.join("+"), &plan.canonical_query());
+    let tables = ids.join("+");
+    let key = picture_key(&tables, &plan.canonical_query());
     let etag = format!("\"{key}\"");
 
     // Equal keys mean equal bytes: a matching tag needs no rendering.
     if luts::if_none_match(&headers, &etag) {
         m.render_outcome("not_modified");
         let mut resp = StatusCode::NOT_MODIFIED.into_response();
-        set_picture_headers(resp.headers_mut(), &etag);
+        set_picture_headers(resp.headers_mut(), &etag, &tables);
         return resp;
     }
     if let Some(p) = state.cache().get_picture(&key) {
         m.render_outcome("cached");
-        return png_response(p.png.clone(), &etag);
+        return png_response(p.png.clone(), &etag, &tables);
     }
 
     let mut entries = Vec::new();
@@ -129,7 +130,7 @@ pub async fn get(
                 key,
                 png: png.clone(),
             }));
-            png_response(png, &etag)
+            png_response(png, &etag, &tables)
         }
         Err(p) => {
             m.render_outcome("failed");
@@ -295,18 +296,25 @@ fn computing_response(job: &crate::jobs::Job) -> Response {
     resp
 }
 
-fn set_picture_headers(h: &mut HeaderMap, etag: &str) {
+/// The header naming the picture's tables (`id` or `id+id` for a fog of two regions), so that a
+/// page can show and offer the table behind the picture (`GET /v1/luts/{id}`).
+pub const TABLES_HEADER: &str = "glory-tables";
+
+fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
     if let Ok(v) = HeaderValue::from_str(etag) {
         h.insert(header::ETAG, v);
+    }
+    if let Ok(v) = HeaderValue::from_str(tables) {
+        h.insert(TABLES_HEADER, v);
     }
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
 }
 
-fn png_response(png: Bytes, etag: &str) -> Response {
+fn png_response(png: Bytes, etag: &str, tables: &str) -> Response {
     let mut resp = Response::new(Body::from(png));
     let h = resp.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
-    set_picture_headers(h, etag);
+    set_picture_headers(h, etag, tables);
     resp
 }
 

@@ -142,6 +142,19 @@ impl Browser {
         r["result"]["value"].clone()
     }
 
+    /// Polls a JavaScript expression until `done` holds for its value.
+    fn wait_for_value(&mut self, what: &str, expr: &str, done: impl Fn(&Value) -> bool) -> Value {
+        let t0 = Instant::now();
+        loop {
+            let v = self.eval(expr);
+            if done(&v) {
+                return v;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(60), "{what}: still {v}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
     /// Polls the picture's state until `done` holds for it.
     fn wait_for(&mut self, what: &str, timeout: Duration, done: impl Fn(&Value) -> bool) -> Value {
         let t0 = Instant::now();
@@ -155,9 +168,17 @@ impl Browser {
                           w: i.naturalWidth, h: i.naturalHeight, \
                           status: document.getElementById('status').textContent, \
                           error: document.getElementById('status').className === 'error', \
+                          busy: !document.getElementById('busy').hidden, \
+                          cancel: !document.getElementById('cancel').classList.contains('hidden'), \
                           hash_of_page: location.hash}; })()",
             );
-            seen_computing |= v["state"] == "computing";
+            if v["state"] == "computing" {
+                seen_computing = true;
+                // While the table is computed the last picture stays, under a progress bar with
+                // Cancel, and the picture is never a broken image.
+                assert_eq!(v["busy"], true, "{what}: {v}");
+                assert_eq!(v["cancel"], true, "{what}: {v}");
+            }
             if done(&v) {
                 let mut v = v;
                 v["seen_computing"] = json!(seen_computing);
@@ -218,6 +239,28 @@ async fn the_page_shows_a_new_picture_when_a_slider_moves() {
         );
         let hash1 = first["hash"].as_str().unwrap().to_string();
 
+        // Beside the picture: the table's P11 against γ, the first ring, the picture's colour
+        // strip and a link to the table.
+        let side = b.wait_for_value(
+            "the table's plot",
+            "(() => ({points: Number(document.getElementById('p11').dataset.points || 0), \
+               ring: document.getElementById('ring').dataset.ringDeg, \
+               columns: Number(document.getElementById('strip').dataset.columns || 0), \
+               download: document.getElementById('download').getAttribute('href')}))()",
+            |v| v["points"].as_u64() > Some(0),
+        );
+        assert!(
+            side["download"]
+                .as_str()
+                .unwrap()
+                .starts_with("/v1/luts/"),
+            "{side}"
+        );
+        assert_eq!(side["columns"], 32, "{side}");
+        let ring: f64 = side["ring"].as_str().unwrap().parse().unwrap();
+        // 4 µm drops at 550 nm: the first bright ring lies a few degrees out (γ ≈ 0.6 λ/r rad).
+        assert!((2.0..12.0).contains(&ring), "{side}");
+
         // Move the sun-elevation slider as a person would.
         b.eval(
             "(() => { const e = document.getElementById('sun_elevation_deg'); e.value = '30'; \
@@ -257,6 +300,22 @@ async fn the_page_shows_a_new_picture_when_a_slider_moves() {
             bad["status"].as_str().unwrap().contains("wavelengths_nm"),
             "{bad}"
         );
+
+        // Choosing a preset gives the controls its values and the picture its droplets.
+        b.eval(
+            "(() => { const e = document.getElementById('wavelengths_nm'); e.value = '450,550,650'; \
+              e.dispatchEvent(new Event('input', {bubbles: true})); \
+              const p = document.getElementById('preset'); p.value = 'fog-thin'; \
+              p.dispatchEvent(new Event('input', {bubbles: true})); return true; })()",
+        );
+        let preset = b.wait_for("the preset's picture", Duration::from_secs(240), |v| {
+            v["state"] == "loaded" && v["query"].as_str().is_some_and(|q| q.contains("fog-thin"))
+        });
+        let q = preset["query"].as_str().unwrap();
+        assert!(!q.contains("distribution="), "{q}");
+        assert!(!q.contains("sun_elevation_deg="), "{q}");
+        let reff = b.eval("document.getElementById('reff_um').value");
+        assert_eq!(reff, "6", "the fog-thin preset's droplets");
         (first, second)
     })
     .await;
