@@ -337,6 +337,10 @@ paths:
               description: SHA-256 of the renderer's version, the table id and the canonical parameters, quoted.
               schema:
                 type: string
+            Glory-Tables:
+              description: The id of the picture's table (`id+id` for a fog of two regions), for `GET /v1/luts/{id}`.
+              schema:
+                type: string
             Cache-Control:
               description: '`public, max-age=31536000, immutable`'
               schema:
