@@ -11,6 +11,10 @@
 //! * Integration: the trapezoid rule on the caller's samples, `∫ S x̄ dλ ≈ Σ wᵢ S(λᵢ) x̄(λᵢ)` with
 //!   `wᵢ = (λᵢ₊₁ − λᵢ₋₁)/2` (half intervals at the ends). CIE 15:2004 §7.1 defines XYZ as these
 //!   integrals; the glory's colours come from spectral cancellation, so sample at ≤ 5 nm.
+//!   Or, for coarse grids ([`SpectralIntegrator::cell_mean`], [`Integration::CellMean`]), each
+//!   sample standing for its grid cell and the CMFs integrated over the cell, so that a 20 nm grid
+//!   gives a flat spectrum's colour exactly and an illuminant averaged over the same cells (the
+//!   sun's, `solar::SolarSpectrum::cell_means`) neither hits nor misses its Fraunhofer lines.
 //! * Normalisation: [`SpectralIntegrator::xyz_relative`] gives `X = ∫ S x̄ dλ / ∫ S_ref ȳ dλ` (so the
 //!   reference white has `Y = 1`, CIE 15:2004 eq. 7.1–7.3 with `k = 1/∫ S_ref ȳ dλ`);
 //!   [`SpectralIntegrator::xyz`] gives the raw integrals (units of `S` times nm).
@@ -140,6 +144,46 @@ fn check_finite(name: &'static str, v: f64) -> Result<f64, OpticsError> {
     }
 }
 
+/// The cell of sample `i` of an increasing grid: from halfway to the previous sample (or the first
+/// sample) to halfway to the next (or the last), nm.
+pub fn cell(grid_nm: &[f64], i: usize) -> (f64, f64) {
+    let n = grid_nm.len();
+    let a = if i == 0 {
+        grid_nm[0]
+    } else {
+        0.5 * (grid_nm[i - 1] + grid_nm[i])
+    };
+    let b = if i + 1 >= n {
+        grid_nm[n - 1]
+    } else {
+        0.5 * (grid_nm[i] + grid_nm[i + 1])
+    };
+    (a, b)
+}
+
+/// `∫ₐᵇ f dλ` of column `col` of the 1 nm CMF table, as the piecewise-linear function through its
+/// rows (exact for that function).
+fn integrate_uniform_linear(t: &[[f64; 4]], col: usize, a: f64, b: f64) -> f64 {
+    if b <= a {
+        return 0.0;
+    }
+    let at = |l: f64| {
+        let pos = (l - LAMBDA_MIN_NM).clamp(0.0, (t.len() - 1) as f64);
+        let i = (pos.floor() as usize).min(t.len() - 2);
+        let f = pos - i as f64;
+        t[i][col] + f * (t[i + 1][col] - t[i][col])
+    };
+    // Break at the table's nodes: on each piece the trapezoid rule is exact.
+    let mut acc = 0.0;
+    let mut x0 = a;
+    while x0 < b {
+        let next = ((x0 - LAMBDA_MIN_NM).floor() + 1.0 + LAMBDA_MIN_NM).min(b);
+        acc += 0.5 * (next - x0) * (at(x0) + at(next));
+        x0 = next;
+    }
+    acc
+}
+
 // ---------------------------------------------------------------------------------------------
 // Colour-matching functions
 
@@ -238,6 +282,24 @@ impl SpectralIntegrator {
             grid: grid_nm.to_vec(),
             weights,
         })
+    }
+
+    /// For samples at `grid_nm` (as [`SpectralIntegrator::new`]), each sample standing for its
+    /// grid cell: the weight of sample `i` is `∫ x̄ȳz̄ dλ` over its cell `[c_i, c_{i+1}]`, the cell
+    /// edges halfway between neighbouring samples (the grid's ends at the ends), with the
+    /// colour-matching functions integrated exactly as the piecewise-linear functions of their
+    /// 1 nm table. A spectrum constant over each cell integrates exactly, so a flat spectrum gives
+    /// `∫ x̄ȳz̄ dλ` over the grid's span at any spacing; a coarse grid neither hits nor misses a
+    /// narrow feature of the CMFs (in the manner of ASTM E308's weights, without their
+    /// interpolation correction).
+    pub fn cell_mean(grid_nm: &[f64]) -> Result<Self, OpticsError> {
+        let mut s = Self::new(grid_nm)?;
+        let t = cmf_table();
+        for (i, w) in s.weights.iter_mut().enumerate() {
+            let (a, b) = cell(grid_nm, i);
+            *w = [1, 2, 3].map(|c| integrate_uniform_linear(t, c, a, b));
+        }
+        Ok(s)
     }
 
     /// A uniform grid `start, start + step, …, end` (nm); `end − start` must be a whole number of
@@ -696,14 +758,61 @@ pub struct SrgbPipeline {
     to_rgb: Mat3,
 }
 
+/// How a [`SrgbPipeline`] integrates a sampled spectrum against the colour-matching functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integration {
+    /// The trapezoid rule on the samples, CMFs sampled at them ([`SpectralIntegrator::new`]).
+    #[default]
+    Trapezoid,
+    /// Each sample stands for its grid cell, CMFs integrated over it
+    /// ([`SpectralIntegrator::cell_mean`]).
+    CellMean,
+}
+
+/// Which white a [`SrgbPipeline`] maps to the display's D65.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Adaptation {
+    /// The reference: Bradford from the reference's chromaticity to D65, so the reference itself
+    /// comes out neutral (the eye adapted to that light).
+    #[default]
+    ToReference,
+    /// None: XYZ goes to sRGB as it is (D65 is the white), so the reference keeps its own colour
+    /// (a daylight-balanced camera); the reference still has `Y = 1`.
+    None,
+}
+
 impl SrgbPipeline {
     /// Build for `grid_nm` (see [`SpectralIntegrator::new`]) and `reference` white on it.
     pub fn new(grid_nm: &[f64], reference: &[f64]) -> Result<Self, OpticsError> {
-        let integrator = SpectralIntegrator::new(grid_nm)?;
+        Self::with(
+            grid_nm,
+            reference,
+            Integration::Trapezoid,
+            Adaptation::ToReference,
+        )
+    }
+
+    /// Build with a choice of integration and of the white that maps to D65.
+    pub fn with(
+        grid_nm: &[f64],
+        reference: &[f64],
+        integration: Integration,
+        adaptation: Adaptation,
+    ) -> Result<Self, OpticsError> {
+        let integrator = match integration {
+            Integration::Trapezoid => SpectralIntegrator::new(grid_nm)?,
+            Integration::CellMean => SpectralIntegrator::cell_mean(grid_nm)?,
+        };
         let k = integrator.scale_for(reference)?;
         let raw = integrator.xyz(reference)?;
         let white = Xyz::new(k * raw.x, 1.0, k * raw.z);
-        let adapt = bradford_matrix(white, d65_white())?;
+        let adapt = match adaptation {
+            Adaptation::ToReference => bradford_matrix(white, d65_white())?,
+            Adaptation::None => {
+                white.check()?;
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+            }
+        };
         let to_rgb = mat_mul(&srgb_matrices().xyz_to_rgb, &adapt);
         Ok(Self {
             integrator,
@@ -729,7 +838,7 @@ impl SrgbPipeline {
         Ok(Xyz::new(self.k * v.x, self.k * v.y, self.k * v.z))
     }
 
-    /// XYZ adapted to D65 by Bradford (the input to the sRGB matrix).
+    /// XYZ adapted to D65 by Bradford (the input to the sRGB matrix of [`SrgbPipeline::new`]).
     pub fn xyz_d65(&self, spectrum: &[f64]) -> Result<Xyz, OpticsError> {
         adapt_bradford(self.xyz(spectrum)?, self.white, d65_white())
     }

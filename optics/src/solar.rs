@@ -150,6 +150,22 @@ fn integrate_on_etr_grid(a: f64, b: f64, f: impl Fn(f64, f64) -> f64) -> f64 {
         .sum()
 }
 
+/// `∫ₐᵇ E dλ` of the ETR as the piecewise-linear function of its table (exact for it), W m⁻²;
+/// `a < b` within the table.
+fn etr_integral(a: f64, b: f64) -> f64 {
+    let t = etr_table();
+    let at = |w: f64| astm_g173_etr(w).unwrap_or(0.0);
+    let mut acc = 0.0;
+    let mut x0 = a;
+    // The table's nodes inside (a, b), then b.
+    let start = t.partition_point(|&(l, _)| l <= a);
+    for &(l, _) in t[start..].iter().take_while(|(l, _)| *l < b) {
+        acc += 0.5 * (l - x0) * (at(x0) + at(l));
+        x0 = l;
+    }
+    acc + 0.5 * (b - x0) * (at(x0) + at(b))
+}
+
 /// Integrated ETR irradiance over `[380, 780]` nm, W m⁻² (trapezoid rule on the tabulated points).
 pub fn etr_visible_irradiance() -> f64 {
     integrate_on_etr_grid(VISIBLE_MIN_NM, VISIBLE_MAX_NM, |_, e| e)
@@ -235,6 +251,49 @@ impl SolarSpectrum {
                 wavelengths_nm.iter().map(|&w| sun.irradiance(w)).collect()
             }
         }
+    }
+
+    /// Mean spectral irradiance over each cell of `grid_nm` (increasing, within `[280, 1100]`),
+    /// W m⁻² nm⁻¹: the cells of [`crate::colour::cell`], halfway between neighbouring wavelengths.
+    /// The ETR is integrated exactly as the piecewise-linear function of its table (0.5–1 nm
+    /// steps), so a coarse grid averages the Fraunhofer lines in each cell instead of hitting or
+    /// missing them (the Ca II H and K lines at 393/397 nm, the G band at 430 nm, Hβ at 486 nm, the
+    /// Mg b triplet at 517 nm, Na D at 589 nm, Hα at 656 nm); the blackbody, smooth, by the
+    /// midpoint rule at ≤ 0.5 nm. A grid of one wavelength gives its point value.
+    pub fn cell_means(&self, grid_nm: &[f64]) -> Result<Vec<f64>, OpticsError> {
+        for &w in grid_nm {
+            check_etr_wavelength(w)?;
+        }
+        if let Some(p) = grid_nm.windows(2).find(|p| p[1] <= p[0]) {
+            return Err(OpticsError::InvalidList {
+                name: "wavelength grid",
+                reason: format!("must be strictly increasing, got {} then {}", p[0], p[1]),
+            });
+        }
+        if grid_nm.len() < 2 {
+            return self.sample(grid_nm);
+        }
+        let bb = match *self {
+            Self::AstmG173Etr => None,
+            Self::Blackbody { temperature_k } => Some(BlackbodySun::new(temperature_k)?),
+        };
+        (0..grid_nm.len())
+            .map(|i| {
+                let (a, b) = crate::colour::cell(grid_nm, i);
+                match &bb {
+                    None => Ok(etr_integral(a, b) / (b - a)),
+                    Some(sun) => {
+                        let n = ((b - a) / 0.5).ceil().max(1.0) as usize;
+                        let h = (b - a) / n as f64;
+                        let mut acc = 0.0;
+                        for k in 0..n {
+                            acc += sun.irradiance(a + (k as f64 + 0.5) * h)?;
+                        }
+                        Ok(acc / n as f64)
+                    }
+                }
+            })
+            .collect()
     }
 
     /// Spectral irradiance at one wavelength, W m⁻² nm⁻¹. For many wavelengths prefer [`Self::sample`].

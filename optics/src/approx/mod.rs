@@ -40,9 +40,13 @@ pub const VDH_X_MIN: f64 = 30.0;
 /// Largest size parameter at which the van de Hulst form is offered (measured: above it, for water,
 /// the error in 170–180° exceeds [`VDH_DECLARED_ERROR`]: 0.55 at x = 300, 0.53 at 1000).
 pub const VDH_X_MAX: f64 = 250.0;
-/// Largest offset from backscatter, γ = 180° − θ, at which the van de Hulst form is offered, degrees
-/// (a scene's whole table; the error is measured, and declared, over 170–180°).
-pub const VDH_GAMMA_MAX_DEG: f64 = 30.0;
+/// Largest offset from backscatter, γ = 180° − θ, at which the van de Hulst form is offered, degrees:
+/// the window its ring scale and B are fitted over ([`glory::FIT_GAMMA_DEG`]) and its error is
+/// measured and declared over (170–180°). Beyond it the two Bessel terms carry no background (the
+/// reflected and refracted rays that dominate away from backscatter), and the form's error over
+/// 160–170° and 150–160° exceeds [`VDH_DECLARED_ERROR`] (`optics/tests/it/approx.rs` pins it), so a
+/// table reaching further is refused or built exactly.
+pub const VDH_GAMMA_MAX_DEG: f64 = 10.0;
 /// Real index range of the van de Hulst fit (the surface-wave glory of water-like drops; at 1.25 the
 /// error is 0.6 by x = 200).
 pub const VDH_M_RE: (f64, f64) = (1.30, 1.45);

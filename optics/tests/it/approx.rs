@@ -68,6 +68,45 @@ fn van_de_hulst_residual_is_real_and_grows_past_its_domain() {
     assert!(direct(1000.0) > VDH_DECLARED_ERROR);
 }
 
+/// The van de Hulst form in the window it is fitted over, and beyond: its relative L2 error against
+/// exact Mie over `lo`–`hi` degrees of θ (0.05° steps), for water.
+fn vdh_window_error(x: f64, lo: f64, hi: f64) -> f64 {
+    let n = ((hi - lo) / 0.05).round() as usize;
+    let a: Vec<f64> = (0..=n).map(|k| lo + 0.05 * k as f64).collect();
+    let exact = approx::sphere_p11(PhaseMethod::Exact, x, water(), &a).unwrap();
+    let mut f = approx::glory::GloryFitter::default();
+    let (c, eff) = f.fit(x, water()).unwrap();
+    let p: Vec<f64> = a
+        .iter()
+        .map(|&t| {
+            let (i1, i2) = c.intensities(t);
+            2.0 * (i1 + i2) / (x * x * eff.qsca)
+        })
+        .collect();
+    approx::relative_l2(&p, &exact)
+}
+
+/// The form is fitted for γ ≤ 10° and holds there; from 10° to 30° it fails (no background term),
+/// so its domain ends at θ = 170° (`VDH_GAMMA_MAX_DEG`) and a table reaching further is refused.
+#[test]
+fn van_de_hulst_fails_beyond_ten_degrees_and_is_refused_there() {
+    for x in [50.0, 100.0, 200.0] {
+        let inside = vdh_window_error(x, 170.0, 180.0);
+        let near = vdh_window_error(x, 160.0, 170.0);
+        let far = vdh_window_error(x, 150.0, 160.0);
+        eprintln!("x = {x}: 170–180° {inside:.3}, 160–170° {near:.3}, 150–160° {far:.3}");
+        assert!(inside < VDH_DECLARED_ERROR, "x = {x}: {inside}");
+        assert!(near > VDH_DECLARED_ERROR, "x = {x}: {near}");
+        assert!(far > VDH_DECLARED_ERROR, "x = {x}: {far}");
+    }
+    assert_eq!(approx::VDH_GAMMA_MAX_DEG, 10.0);
+    assert!(approx::sphere_p11(VDH, 100.0, water(), &[170.0, 180.0]).is_ok());
+    assert!(matches!(
+        approx::sphere_p11(VDH, 100.0, water(), &[165.0, 180.0]),
+        Err(ApproxError::OutsideDomain { .. })
+    ));
+}
+
 /// The rings where Laven's values put them (PHYSICS.md §3): r = 10 µm, λ = 650 nm, m = 1.3314,
 /// unpolarised maxima near γ = 2.03°, 3.95°, 5.75°, 7.63°. The wrong argument u = m·γ of the paper's
 /// eq. 8 gives J0 > 0.985 out to γ = 9°: no rings at all.

@@ -528,3 +528,87 @@ fn agrees_with_colour_science() {
         run.stderr
     );
 }
+
+/// Coarse grids keep the colour of flat light and of sunlight when each sample stands for its grid
+/// cell (the CMFs integrated over the cell, the sun averaged over it), against colour-science at
+/// 1 nm (`tests/colour_cells.py`): the flat spectrum exactly, the sun within ΔE2000 0.2 at 5 to 40
+/// nm; the point-sampled colours are printed beside them.
+#[test]
+fn coarse_grids_keep_the_colour_of_flat_light_and_sunlight() {
+    use glory_optics::solar::SolarSpectrum;
+    let sun = SolarSpectrum::AstmG173Etr;
+    let fine: Vec<f64> = (380..=780).map(f64::from).collect();
+    let etr_1nm = sun.sample(&fine).unwrap();
+    let mut grids = Vec::new();
+    for step in [5.0, 10.0, 20.0, 40.0] {
+        let n = (400.0 / step) as usize;
+        let grid: Vec<f64> = (0..=n).map(|k| 380.0 + step * k as f64).collect();
+        let cell = SpectralIntegrator::cell_mean(&grid).unwrap();
+        let point = SpectralIntegrator::new(&grid).unwrap();
+        let flat = vec![1.0; grid.len()];
+        let xyz = |g: &SpectralIntegrator, s: &[f64]| {
+            let v = g.xyz(s).unwrap();
+            [v.x, v.y, v.z]
+        };
+        // A flat spectrum integrates exactly on cells, at any spacing.
+        let exact = SpectralIntegrator::cell_mean(&fine)
+            .unwrap()
+            .xyz(&vec![1.0; fine.len()]);
+        let (e, c) = (exact.unwrap(), cell.xyz(&flat).unwrap());
+        assert!((c.y / e.y - 1.0).abs() < 1e-12, "{step} nm: {c:?} vs {e:?}");
+        let means = sun.cell_means(&grid).unwrap();
+        let samples = sun.sample(&grid).unwrap();
+        grids.push(serde_json::json!({
+            "step_nm": step,
+            "flat": {"cell": xyz(&cell, &flat), "point": xyz(&point, &flat)},
+            "sun": {"cell": xyz(&cell, &means), "point": xyz(&point, &samples)},
+        }));
+    }
+    // The cell means of the sun average its lines: a whole-span mean is the band's mean.
+    let two = sun.cell_means(&[380.0, 780.0]).unwrap();
+    let band = glory_optics::solar::etr_visible_irradiance() / 400.0;
+    assert!(
+        ((two[0] + two[1]) / 2.0 / band - 1.0).abs() < 1e-3,
+        "{two:?} {band}"
+    );
+    let doc = serde_json::json!({"fine_nm": fine, "etr_1nm": etr_1nm, "grids": grids});
+    let Some(python) = glory_testkit::python(&["colour", "numpy"]) else {
+        return;
+    };
+    let run = glory_testkit::run_python_json(
+        &python,
+        &crate::python_script("colour_cells.py"),
+        &doc,
+        &[],
+    );
+    eprintln!("{}", run.stdout);
+    assert!(
+        run.status == Some(0),
+        "coarse grids off against colour-science:\n{}\n{}",
+        run.stdout,
+        run.stderr
+    );
+}
+
+/// Each sample's cell weight is the CMFs' integral over its cell: a spectrum that is 1 at one
+/// sample gives `∫ x̄ȳz̄` from halfway to the previous sample to halfway to the next.
+#[test]
+fn cell_weights_integrate_the_cmfs_over_each_cell() {
+    let grid: Vec<f64> = (0..=20).map(|k| 380.0 + 20.0 * k as f64).collect();
+    let g = SpectralIntegrator::cell_mean(&grid).unwrap();
+    let mut s = vec![0.0; grid.len()];
+    s[9] = 1.0; // 560 nm: its cell is 550–570 nm
+    let v = g.xyz(&s).unwrap();
+    let fine: f64 = (0..=2000)
+        .map(|k| {
+            let l = 550.0 + 0.01 * k as f64;
+            let w = if k == 0 || k == 2000 { 0.5 } else { 1.0 };
+            w * 0.01 * cmf(l).unwrap().y
+        })
+        .sum();
+    assert!((v.y / fine - 1.0).abs() < 1e-6, "{} vs {fine}", v.y);
+    // Not the point sample times the width (ȳ is curved over 20 nm).
+    assert!((v.y / (20.0 * cmf(560.0).unwrap().y) - 1.0).abs() > 1e-3);
+    assert_eq!(glory_optics::colour::cell(&grid, 0), (380.0, 390.0));
+    assert_eq!(glory_optics::colour::cell(&grid, 20), (770.0, 780.0));
+}
