@@ -328,6 +328,26 @@ paths:
             type: integer
             enum: [8, 16]
             default: 8
+        - name: tone
+          in: query
+          description: 'How the PNG holds colours brighter than its white: `compress` (hue-preserving highlight compression: a colour whose largest channel passes 0.8 is scaled down as a whole, so a glory core that would clip keeps its hue) or `clip` (each channel clipped at 1, linear below).'
+          schema:
+            type: string
+            enum: [compress, clip]
+            default: compress
+        - name: white
+          in: query
+          description: 'The picture''s white: `sunlight` (the sunlight at the fog, reddened by the air: a sunlit cloud is neutral and a low sun''s warmth is removed, for comparing the glory''s colours) or `d65` (daylight: the low sun''s warmth is kept, as a daylight-balanced camera records it).'
+          schema:
+            type: string
+            enum: [sunlight, d65]
+            default: sunlight
+        - name: polariser_deg
+          in: query
+          description: 'A linear polariser on the camera: its axis in degrees anticlockwise from the picture''s horizontal, 0 to 180, or `none`. Singly scattered light passes as ½·P11·[1 − DoLP·cos 2(φ − ψ)], φ the azimuth of the pixel''s scattering plane about the antisolar point, ψ the axis; multiply scattered light and the sky as unpolarised (half).'
+          schema:
+            type: string
+            default: none
         - $ref: '#/components/parameters/IfNoneMatch'
       responses:
         '200':

@@ -229,6 +229,18 @@ struct RenderArgs {
     /// Bits per channel of the PNG: 8 or 16.
     #[arg(long, default_value_t = 8)]
     bits: u8,
+    /// How the PNG holds colours brighter than its white: compress (hue-preserving highlight
+    /// compression, the default) or clip (each channel clipped at 1). OpenEXR is never tone-mapped.
+    #[arg(long)]
+    tone: Option<String>,
+    /// The picture's white: sunlight (the sunlight at the fog, the default: a low sun's warmth is
+    /// removed) or d65 (daylight: it is kept).
+    #[arg(long)]
+    white: Option<String>,
+    /// A linear polariser on the camera: its axis in degrees anticlockwise from the picture's
+    /// horizontal (0 to 180), or none (the default).
+    #[arg(long, allow_negative_numbers = true)]
+    polariser_deg: Option<String>,
     #[command(flatten)]
     tables: TableSourceArgs,
     /// File format: png (sRGB, the default) or exr (linear sRGB, 32-bit float OpenEXR); by default
@@ -646,6 +658,9 @@ fn run_render(a: RenderArgs) -> Result<String, UsageError> {
         tolerance: a.tolerance,
         exposure: Some(a.exposure),
         bits: Some(a.bits),
+        tone: a.tone,
+        white: a.white,
+        polariser_deg: a.polariser_deg,
     };
     let plan = glory_render::picture::plan(&spec).map_err(flag_error)?;
     let table = get_table(&tables, &plan.table)?.table;
@@ -659,7 +674,7 @@ fn run_render(a: RenderArgs) -> Result<String, UsageError> {
         glory_render::exr::exr_bytes(&img)
     } else {
         let mut out = Vec::new();
-        glory_render::png::write_png(&img, plan.bits, &mut out).map(|_| out)
+        glory_render::png::write_png(&img, plan.bits, plan.tone, &mut out).map(|_| out)
     }
     .map_err(|e| UsageError(e.0))?;
     write_atomically(&a.out, |w| {

@@ -39,6 +39,35 @@ impl BlurredPhase {
         gamma_max_deg: f64,
         step_deg: f64,
     ) -> Result<Self, RenderError> {
+        Self::blur(d, &d.p11, diameter_deg, gamma_max_deg, step_deg, false)
+    }
+
+    /// The polarised part of single scattering, blurred by the sun's disk: `Q̄(λ, γ)`, the average
+    /// over the disk of `−P12 = DoLP · P11` at each disk point's own antisolar offset `γ⃗ + u⃗`,
+    /// times `cos 2Δφ`, where `Δφ` is the angle between that point's scattering plane and the
+    /// pixel's (the plane through the antisolar point and the pixel, `γ⃗`): the Stokes Q of the
+    /// blurred light in the pixel's own frame (its U averages to zero by symmetry). A polariser
+    /// at angle α to the pixel's scattering plane passes `½ (P̄ − Q̄ cos 2α)`. Same grid and
+    /// coverage as [`BlurredPhase::new`].
+    pub fn polarised(
+        d: &Droplets,
+        diameter_deg: f64,
+        gamma_max_deg: f64,
+        step_deg: f64,
+    ) -> Result<Self, RenderError> {
+        let minus_p12: Vec<f64> = d.p11.iter().zip(&d.dolp).map(|(p, q)| p * q).collect();
+        Self::blur(d, &minus_p12, diameter_deg, gamma_max_deg, step_deg, true)
+    }
+
+    /// `values` (on `d`'s grids) averaged over the disk; `polarised`: times `cos 2Δφ`.
+    fn blur(
+        d: &Droplets,
+        table: &[f64],
+        diameter_deg: f64,
+        gamma_max_deg: f64,
+        step_deg: f64,
+        polarised: bool,
+    ) -> Result<Self, RenderError> {
         let rho = diameter_deg / 2.0;
         let needed = 180.0 - gamma_max_deg - rho;
         let (lo, hi) = (d.angles_deg[0], d.angles_deg[d.angles_deg.len() - 1]);
@@ -49,18 +78,18 @@ impl BlurredPhase {
             )));
         }
         let n = (gamma_max_deg / step_deg).ceil() as usize + 2;
-        // Disk samples (offset radius, cos azimuth), equal weights.
+        // Disk samples (offset radius, cos and sin of its azimuth), equal weights.
         let mut samples = Vec::with_capacity(ANNULI * AZIMUTHS);
         if rho > 0.0 {
             for i in 0..ANNULI {
                 let r = rho * ((i as f64 + 0.5) / ANNULI as f64).sqrt();
                 for j in 0..AZIMUTHS {
                     let phi = std::f64::consts::PI * (j as f64 + 0.5) / AZIMUTHS as f64;
-                    samples.push((r, phi.cos()));
+                    samples.push((r, phi.cos(), phi.sin()));
                 }
             }
         } else {
-            samples.push((0.0, 1.0));
+            samples.push((0.0, 1.0, 0.0));
         }
         let nw = d.wavelengths_nm.len();
         let na = d.angles_deg.len();
@@ -72,8 +101,14 @@ impl BlurredPhase {
             .iter()
             .enumerate()
             .all(|(k, &t)| (t - (lo + k as f64 * h)).abs() <= 1e-9 * hi.abs().max(1.0));
+        let p11_at = |i: usize, theta: f64| {
+            let row = &table[i * na..(i + 1) * na];
+            let k = a.partition_point(|&x| x <= theta).clamp(1, na - 1);
+            let w = (theta - a[k - 1]) / (a[k] - a[k - 1]);
+            row[k - 1] + w * (row[k] - row[k - 1])
+        };
         values.par_chunks_mut(n).enumerate().for_each(|(i, out)| {
-            let row = &d.p11[i * na..(i + 1) * na];
+            let row = &table[i * na..(i + 1) * na];
             let p_at = |theta: f64| -> f64 {
                 let t = theta.clamp(lo, hi);
                 if uniform {
@@ -82,14 +117,26 @@ impl BlurredPhase {
                     let w = x - k as f64;
                     row[k] + w * (row[k + 1] - row[k])
                 } else {
-                    d.p11_at(i, t).unwrap_or(0.0)
+                    p11_at(i, t)
                 }
             };
             for (k, o) in out.iter_mut().enumerate() {
                 let g = k as f64 * step_deg;
                 let acc: f64 = samples
                     .iter()
-                    .map(|&(r, c)| p_at(180.0 - (g * g + r * r + 2.0 * g * r * c).max(0.0).sqrt()))
+                    .map(|&(r, c, s)| {
+                        let v2 = (g * g + r * r + 2.0 * g * r * c).max(0.0);
+                        let p = p_at(180.0 - v2.sqrt());
+                        if !polarised {
+                            p
+                        } else if v2 > 0.0 {
+                            // cos 2Δφ of γ⃗ + u⃗ = (g + r c, r s) against γ⃗ = (g, 0).
+                            let (x, y) = (g + r * c, r * s);
+                            p * (x * x - y * y) / v2
+                        } else {
+                            0.0
+                        }
+                    })
                     .sum();
                 *o = acc / samples.len() as f64;
             }

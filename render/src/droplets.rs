@@ -16,6 +16,9 @@ pub struct Droplets {
     pub angles_deg: Vec<f64>,
     /// P11, row-major `[wavelength][angle]`, ∫ P11 dΩ = 4π.
     pub p11: Vec<f64>,
+    /// Degree of linear polarisation −P12/P11, same layout (positive: polarised perpendicular to
+    /// the scattering plane; format/SPEC.md).
+    pub dolp: Vec<f64>,
     /// ⟨C_ext⟩ per wavelength, µm².
     pub cext_um2: Vec<f64>,
     /// Single-scattering albedo per wavelength.
@@ -31,6 +34,7 @@ impl Droplets {
             wavelengths_nm: t.wavelengths_nm.clone(),
             angles_deg: t.angles_deg.clone(),
             p11: t.p11.clone(),
+            dolp: t.dolp.clone(),
             cext_um2: t.cext_um2.clone(),
             ssa: t.ssa.clone(),
             g: t.g.clone(),
@@ -40,7 +44,8 @@ impl Droplets {
     }
 
     /// A wavelength-independent scatterer: the same P11 at every angle and wavelength, the same
-    /// cross-section, albedo 1 and asymmetry `g` (for tests of neutrality; not physical for P11 ≠ 1).
+    /// cross-section, albedo 1, asymmetry `g` and no polarisation (for tests of neutrality; not
+    /// physical for P11 ≠ 1).
     pub fn constant(
         wavelengths_nm: &[f64],
         angles_deg: &[f64],
@@ -53,6 +58,7 @@ impl Droplets {
             wavelengths_nm: wavelengths_nm.to_vec(),
             angles_deg: angles_deg.to_vec(),
             p11: vec![p11; n * angles_deg.len()],
+            dolp: vec![0.0; n * angles_deg.len()],
             cext_um2: vec![cext_um2; n],
             ssa: vec![1.0; n],
             g: vec![g; n],
@@ -75,6 +81,7 @@ impl Droplets {
             ));
         }
         if self.p11.len() != nw * na
+            || self.dolp.len() != nw * na
             || self.cext_um2.len() != nw
             || self.ssa.len() != nw
             || self.g.len() != nw
@@ -84,7 +91,11 @@ impl Droplets {
             ));
         }
         let ok = |v: &[f64]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
-        if !ok(&self.p11) || !ok(&self.cext_um2) || !ok(&self.ssa) {
+        let polarisation = self
+            .dolp
+            .iter()
+            .all(|x| x.is_finite() && x.abs() <= 1.0 + 1e-6);
+        if !ok(&self.p11) || !ok(&self.cext_um2) || !ok(&self.ssa) || !polarisation {
             return Err(RenderError(
                 "the table holds negative or non-finite values".into(),
             ));

@@ -8,7 +8,8 @@
 //! table's optical properties), [`disk`] (the sun's disk blur of P11, once per table), [`shadow`]
 //! (the observer's silhouette, umbra and penumbra), [`light`] (single scattering in the fog slab in
 //! closed form, the multiple-scattering approximation, the reddened sun), [`colour`] (spectrum →
-//! linear sRGB, exposure), [`png`] (8- and 16-bit sRGB; the file writer behind the `png` feature),
+//! linear sRGB, exposure, the white and the tone), [`compare`] (ΔE2000 of two pictures inside the
+//! rings), [`png`] (8- and 16-bit sRGB; the file writer behind the `png` feature),
 //! `exr` (linear OpenEXR, behind the `exr` feature), [`presets`] (the scenes after the paper's
 //! figures, the one table of presets), [`sun_position`] (the sun for a place and a time) and
 //! [`picture`] (picture requests: parameters → scene and tables).
@@ -23,6 +24,7 @@
 //! caller's writer; tables come in already computed.
 
 pub mod colour;
+pub mod compare;
 pub mod disk;
 pub mod droplets;
 #[cfg(feature = "exr")]
@@ -151,8 +153,67 @@ pub struct PreparedScene {
     /// Linear RGB of single scattering with k = 1, on the γ grid of `light.phase`.
     rgb_single: Vec<[f64; 3]>,
     rgb_multiple: [f64; 3],
+    /// The camera's polariser, when it has one.
+    polariser: Option<Box<Polariser>>,
     /// The fog's second region: its boundary's normal and offset, and its own preparation.
     second: Option<(Vec3, f64, Box<PreparedScene>)>,
+}
+
+/// A linear polariser on the camera, and what single scattering needs to pass through it.
+///
+/// Single scattering of sunlight by spheres is partially polarised: with `I = P11` and the degree
+/// of linear polarisation `DoLP = −P12/P11` (positive: perpendicular to the scattering plane,
+/// format/SPEC.md), a polariser whose axis makes the angle α with the scattering plane passes
+/// `½ I [1 − DoLP cos 2α]` (Bohren & Huffman 1983, §2.11 and §4.4: `S11 ± S12` behind a polariser
+/// parallel or perpendicular to the plane). In the picture a pixel's scattering plane is the great
+/// circle through it and the antisolar point, which the pinhole (gnomonic) projection draws as the
+/// straight line through the pixel and the antisolar point's image; so α = φ − ψ, with φ the
+/// direction of that line at the pixel and ψ the polariser's axis, both in the picture: the glory's
+/// azimuthal pattern `½ P11 [1 − DoLP cos 2(φ − ψ)]`. Crossed polarisers (ψ, ψ + 90°) add up to the
+/// unpolarised picture. The multiply scattered light and the sky are taken as unpolarised (½ of
+/// them passes).
+#[derive(Debug, Clone)]
+struct Polariser {
+    /// The camera's forward, right and up.
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// cos 2ψ, sin 2ψ.
+    cos_2psi: f64,
+    sin_2psi: f64,
+    /// The antisolar direction.
+    antisolar: Vec3,
+    /// Q̄ (`disk::BlurredPhase::polarised`) on the γ grid of `light.phase`.
+    q: disk::BlurredPhase,
+    /// Linear RGB of `ϖ/4 · Q̄` with k = 1, on that grid.
+    rgb_q: Vec<[f64; 3]>,
+    /// The same scene's light with single scattering alone (the general path's polarised part).
+    single: Light,
+}
+
+impl Polariser {
+    /// cos 2(φ − ψ) for the unit view ray `v`: φ the direction in the picture of the ray's
+    /// scattering plane (the image of the antisolar direction's part perpendicular to `v`); 0 at the
+    /// antisolar point itself (where DoLP is 0).
+    fn cos_2alpha(&self, v: Vec3) -> f64 {
+        let dot = |a: Vec3, b: Vec3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let a = self.antisolar;
+        let av = dot(a, v);
+        let e = [a[0] - av * v[0], a[1] - av * v[1], a[2] - av * v[2]];
+        if dot(e, e) <= 1e-24 {
+            return 0.0;
+        }
+        // The image of a direction e at v: the derivative of v/(v·f), ∝ e − v (e·f)/(v·f).
+        let vf = dot(v, self.forward);
+        let t = dot(e, self.forward) / vf;
+        let d = [e[0] - t * v[0], e[1] - t * v[1], e[2] - t * v[2]];
+        let (x, y) = (dot(d, self.right), dot(d, self.up));
+        let n = x * x + y * y;
+        if n <= 1e-24 {
+            return 0.0;
+        }
+        ((x * x - y * y) * self.cos_2psi + 2.0 * x * y * self.sin_2psi) / n
+    }
 }
 
 impl PreparedScene {
@@ -196,30 +257,93 @@ impl PreparedScene {
 
     fn one(scene: &Scene, d: &Droplets, density: scene::Density) -> Result<Self, RenderError> {
         let light = Light::with_density(scene, d, density)?;
-        let to_rgb = colour::ToRgb::new(&light.wavelengths_nm, &light.sun_at_fog)?;
-        let nw = light.wavelengths_nm.len();
-        let ph = &light.phase;
-        let mut spec = vec![0.0; nw];
-        let rgb_single = (0..ph.n)
-            .map(|k| {
-                for (i, s) in spec.iter_mut().enumerate() {
-                    *s = light.amp[i] * ph.values[i * ph.n + k];
-                }
-                to_rgb.rgb(&spec)
-            })
-            .collect();
+        let to_rgb =
+            colour::ToRgb::with_white(&light.wavelengths_nm, &light.sun_at_fog, scene.white)?;
+        let per_angle = |values: &[f64], n: usize| -> Vec<[f64; 3]> {
+            let mut spec = vec![0.0; light.wavelengths_nm.len()];
+            (0..n)
+                .map(|k| {
+                    for (i, s) in spec.iter_mut().enumerate() {
+                        *s = light.amp[i] * values[i * n + k];
+                    }
+                    to_rgb.rgb(&spec)
+                })
+                .collect()
+        };
+        let rgb_single = per_angle(&light.phase.values, light.phase.n);
         let rgb_multiple = to_rgb.rgb(&light.multiple);
+        let polariser = match scene.camera.polariser_deg {
+            None => None,
+            Some(psi) => {
+                let ph = &light.phase;
+                let gamma_max = ph.step_deg * (ph.n - 2) as f64;
+                let q = disk::BlurredPhase::polarised(
+                    d,
+                    scene.sun.angular_diameter_deg,
+                    gamma_max,
+                    ph.step_deg,
+                )?;
+                let rgb_q = per_angle(&q.values, q.n);
+                let mut alone = scene.clone();
+                alone.multiple_scattering = scene::MultipleScattering::Off;
+                let single = Light::with_density(&alone, d, density)?;
+                let cam = Pinhole::new(scene);
+                let two_psi = 2.0 * psi.to_radians();
+                Some(Box::new(Polariser {
+                    forward: cam.forward,
+                    right: cam.right,
+                    up: cam.up,
+                    cos_2psi: two_psi.cos(),
+                    sin_2psi: two_psi.sin(),
+                    antisolar: scene.sun_direction().map(|x| -x),
+                    q,
+                    rgb_q,
+                    single,
+                }))
+            }
+        };
         Ok(Self {
             light,
             to_rgb,
             rgb_single,
             rgb_multiple,
+            polariser,
             second: None,
         })
     }
 
+    /// π L/E per wavelength for the unit view ray `v`, through the camera's polariser when it has
+    /// one, into `out`; `scratch` holds one spectrum (used only with a polariser).
+    pub fn spectrum(&self, v: Vec3, out: &mut [f64], scratch: &mut [f64]) {
+        let ray = self.light.ray(v);
+        if let (Some((b, offset, q)), light::Ray::Fog { t0, .. }) = (&self.second, &ray) {
+            let entry = v.map(|x| x * t0);
+            if entry[0] * b[0] + entry[1] * b[1] > *offset {
+                return q.spectrum(v, out, scratch);
+            }
+        }
+        self.light.spectrum(v, out);
+        let Some(pol) = &self.polariser else {
+            return;
+        };
+        let light::Ray::Fog { gamma_deg, .. } = ray else {
+            // The sky, taken as unpolarised.
+            out.iter_mut().for_each(|o| *o *= 0.5);
+            return;
+        };
+        // The singly scattered part, and its polarised part Q̄/P̄ of it.
+        pol.single.spectrum(v, scratch);
+        let c2a = pol.cos_2alpha(v);
+        for (i, (o, s)) in out.iter_mut().zip(scratch.iter()).enumerate() {
+            let p = self.light.phase.at(i, gamma_deg);
+            let q = pol.q.at(i, gamma_deg);
+            let polarised = if p > 0.0 { s * q / p } else { 0.0 };
+            *o = 0.5 * *o - 0.5 * c2a * polarised;
+        }
+    }
+
     /// Linear RGB relative to the white (before exposure) for the unit view ray `v`; `scratch` holds
-    /// one spectrum.
+    /// two spectra (one without a polariser).
     pub fn pixel(&self, v: Vec3, scratch: &mut [f64]) -> [f64; 3] {
         let ray = self.light.ray(v);
         if let (Some((b, offset, q)), light::Ray::Fog { t0, .. }) = (&self.second, &ray) {
@@ -234,11 +358,30 @@ impl PreparedScene {
                 let (i, w) = self.light.phase.locate(gamma_deg);
                 let (a, b) = (self.rgb_single[i], self.rgb_single[i + 1]);
                 let m = &self.rgb_multiple;
-                return [0, 1, 2].map(|c| (a[c] + w * (b[c] - a[c])) / k + m[c]);
+                let total = [0, 1, 2].map(|c| (a[c] + w * (b[c] - a[c])) / k + m[c]);
+                let Some(pol) = &self.polariser else {
+                    return total;
+                };
+                let (qa, qb) = (pol.rgb_q[i], pol.rgb_q[i + 1]);
+                let c2a = pol.cos_2alpha(v);
+                return [0, 1, 2]
+                    .map(|c| 0.5 * total[c] - 0.5 * c2a * (qa[c] + w * (qb[c] - qa[c])) / k);
             }
         }
-        self.light.spectrum(v, scratch);
-        self.to_rgb.rgb(scratch)
+        let nw = self.light.wavelengths_nm.len();
+        if self.polariser.is_some() {
+            let mut own;
+            let (out, rest) = if scratch.len() >= 2 * nw {
+                scratch.split_at_mut(nw)
+            } else {
+                own = vec![0.0; 2 * nw];
+                own.split_at_mut(nw)
+            };
+            self.spectrum(v, out, rest);
+            return self.to_rgb.rgb(out);
+        }
+        self.light.spectrum(v, &mut scratch[..nw]);
+        self.to_rgb.rgb(&scratch[..nw])
     }
 }
 
@@ -275,7 +418,7 @@ pub fn render_prepared(
     let mut pixels = vec![[0.0f32; 3]; w * h];
     let done = AtomicUsize::new(0);
     pixels.par_chunks_mut(w).enumerate().for_each_init(
-        || vec![0.0; nw],
+        || vec![0.0; 2 * nw],
         |scratch, (y, row)| {
             for (x, p) in row.iter_mut().enumerate() {
                 let v = cam.ray(x as f64 + 0.5, y as f64 + 0.5);

@@ -67,10 +67,10 @@ fn rayleigh_depth(wavelength_nm: f64, altitude_m: f64) -> Result<f64, RenderErro
 }
 
 /// The sun's spectral irradiance at the fog's top, W m⁻² nm⁻¹ (arbitrary units for a flat sun):
-/// above the atmosphere times `exp(−m (τ_R + τ_A))`.
+/// above the atmosphere (its mean over each wavelength's grid cell) times `exp(−m (τ_R + τ_A))`.
 pub fn sun_at_fog(scene: &Scene, wavelengths_nm: &[f64]) -> Result<Vec<f64>, RenderError> {
     let top = match &scene.sun.spectrum {
-        SunSpectrum::Solar(s) => s.sample(wavelengths_nm)?,
+        SunSpectrum::Solar(s) => s.cell_means(wavelengths_nm)?,
         SunSpectrum::Flat => vec![1.0; wavelengths_nm.len()],
     };
     let a = &scene.atmosphere;

@@ -1,11 +1,13 @@
 //! PNG output: 8-bit sRGB by default, 16-bit as an option, through the `png` crate (the writer
-//! behind the `png` feature; the sRGB encoding is always there). Linear values
-//! are clipped to [0, 1] (no gamut mapping) and encoded with the sRGB transfer function
-//! (IEC 61966-2-1); the file carries an sRGB chunk (perceptual intent), so viewers need not guess.
+//! behind the `png` feature; the sRGB encoding is always there). Linear values are brought into
+//! [0, 1] by a [`Tone`] (hue-preserving highlight compression by default, or per-channel clipping)
+//! and encoded with the sRGB transfer function (IEC 61966-2-1); the file carries an sRGB chunk
+//! (perceptual intent), so viewers need not guess.
 
 use super::Image;
 #[cfg(feature = "png")]
 use super::RenderError;
+pub use super::colour::Tone;
 
 /// Bits per channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -17,8 +19,8 @@ pub enum BitDepth {
     Sixteen,
 }
 
-fn encode(v: f32) -> f64 {
-    let v = (v as f64).clamp(0.0, 1.0);
+fn encode(v: f64) -> f64 {
+    let v = v.clamp(0.0, 1.0);
     if v <= 0.003_130_8 {
         12.92 * v
     } else {
@@ -26,26 +28,33 @@ fn encode(v: f32) -> f64 {
     }
 }
 
-/// Encoded sRGB bytes of the image, row by row (big-endian for 16 bits, as PNG stores them).
-pub fn srgb_bytes(img: &Image, depth: BitDepth) -> Vec<u8> {
+/// Encoded sRGB bytes of the image after `tone`, row by row (big-endian for 16 bits, as PNG stores
+/// them).
+pub fn srgb_bytes(img: &Image, depth: BitDepth, tone: Tone) -> Vec<u8> {
+    let display = |c: &[f32; 3]| tone.apply(c.map(f64::from)).map(encode);
     match depth {
         BitDepth::Eight => img
             .pixels
             .iter()
-            .flat_map(|c| c.map(|v| (encode(v) * 255.0).round() as u8))
+            .flat_map(|c| display(c).map(|v| (v * 255.0).round() as u8))
             .collect(),
         BitDepth::Sixteen => img
             .pixels
             .iter()
-            .flat_map(|c| c.map(|v| (encode(v) * 65535.0).round() as u16))
+            .flat_map(|c| display(c).map(|v| (v * 65535.0).round() as u16))
             .flat_map(u16::to_be_bytes)
             .collect(),
     }
 }
 
-/// Write the image as a PNG to `w`.
+/// Write the image as a PNG to `w`, its values brought into [0, 1] by `tone`.
 #[cfg(feature = "png")]
-pub fn write_png<W: std::io::Write>(img: &Image, depth: BitDepth, w: W) -> Result<(), RenderError> {
+pub fn write_png<W: std::io::Write>(
+    img: &Image,
+    depth: BitDepth,
+    tone: Tone,
+    w: W,
+) -> Result<(), RenderError> {
     let mut enc = png::Encoder::new(w, img.width as u32, img.height as u32);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(match depth {
@@ -57,7 +66,7 @@ pub fn write_png<W: std::io::Write>(img: &Image, depth: BitDepth, w: W) -> Resul
         .write_header()
         .map_err(|e| RenderError(format!("writing the PNG: {e}")))?;
     writer
-        .write_image_data(&srgb_bytes(img, depth))
+        .write_image_data(&srgb_bytes(img, depth, tone))
         .map_err(|e| RenderError(format!("writing the PNG: {e}")))?;
     writer
         .finish()

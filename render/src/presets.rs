@@ -19,7 +19,7 @@ use glory_optics::solar::SolarSpectrum;
 
 use crate::scene::{
     Atmosphere, Camera, Density, Exposure, Fog, MultipleScattering, Observer, SecondRegion,
-    Silhouette, Sun, SunSpectrum,
+    Silhouette, Sun, SunSpectrum, WhitePoint,
 };
 use crate::sun_position::{JINDING, JINDING_ALTITUDE_M, LocalTime, Place, sun_position};
 use crate::{RenderError, Scene};
@@ -142,12 +142,14 @@ pub fn fog() -> Scene {
             second: None,
         },
         camera: Camera {
+            polariser_deg: None,
             direction: None,
             fov_deg: 40.0,
             width: 640,
             height: 480,
         },
         exposure: Exposure::default(),
+        white: WhitePoint::Sunlight,
         multiple_scattering: MultipleScattering::TwoStream,
     }
 }

@@ -162,9 +162,13 @@ impl SecondRegion {
     }
 }
 
-/// The camera: a pinhole (rectilinear) projection.
+/// The camera: a pinhole (rectilinear) projection, with an optional linear polariser in front.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
+    /// A linear polariser's transmission axis, degrees anticlockwise from the picture's horizontal
+    /// (`None`: no polariser). It passes `½ I [1 − DoLP cos 2(φ − ψ)]` of singly scattered light
+    /// whose scattering plane lies at φ in the picture (`lib.rs`), and half of unpolarised light.
+    pub polariser_deg: Option<f64>,
     /// Viewing direction; `None` looks at the antisolar point.
     pub direction: Option<Vec3>,
     /// Horizontal field of view, degrees (0 < f < 170).
@@ -199,6 +203,19 @@ impl Default for Exposure {
     }
 }
 
+/// Which light the picture's white is (`colour.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WhitePoint {
+    /// The sunlight at the fog's top, reddened by the air: a sunlit white cloud is neutral, as the
+    /// eye adapted to that light sees it (a low sun's warmth is removed). For the glory's own
+    /// colours, compared across sun elevations.
+    #[default]
+    Sunlight,
+    /// Daylight D65 (no adaptation): the reddened sunlight keeps its warmth, as a camera set to
+    /// daylight white balance records it. For how the scene looks at a low sun.
+    D65,
+}
+
 /// How higher orders of scattering are approximated (see `light.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MultipleScattering {
@@ -217,6 +234,8 @@ pub struct Scene {
     pub fog: Fog,
     pub camera: Camera,
     pub exposure: Exposure,
+    /// The picture's white.
+    pub white: WhitePoint,
     pub multiple_scattering: MultipleScattering,
 }
 
@@ -326,6 +345,9 @@ impl Scene {
             ));
         }
         check("field of view (deg)", self.camera.fov_deg, 0.01, 170.0)?;
+        if let Some(p) = self.camera.polariser_deg {
+            check("polariser angle (deg)", p, -360.0, 360.0)?;
+        }
         check("width (px)", self.camera.width as f64, 1.0, 16384.0)?;
         check("height (px)", self.camera.height as f64, 1.0, 16384.0)?;
         for s in self

@@ -57,11 +57,11 @@ pub(super) fn tables(
     // The table is sized to the scene (angles always; wavelengths and tolerance unless given).
     // The largest droplet of either region sets the finest ring period.
     let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE);
-    let mut r_max_um = largest_radius_um(&distribution, "/distribution", tol)?;
+    let mut sizes = vec![sizes_of(&distribution, "/distribution", tol)?];
     if let Some(d) = &second_distribution {
-        r_max_um = r_max_um.max(largest_radius_um(d, "/second_distribution", tol)?);
+        sizes.push(sizes_of(d, "/second_distribution", tol)?);
     }
-    let sizing = scene_sized(scene, DEFAULT_DELTA_E_TARGET, r_max_um);
+    let sizing = scene_sized(scene, DEFAULT_DELTA_E_TARGET, &sizes);
     let wavelengths_nm = match spec.wavelengths_nm.as_deref() {
         None => sizing.wavelengths_nm.clone(),
         Some(wl_str) => {
@@ -143,24 +143,73 @@ fn forms_a_white(scene: &Scene, wavelengths_nm: &[f64], written: &str) -> Result
     Ok(())
 }
 
-/// The largest radius of a distribution written as a string, µm (its truncation with the tails the
-/// tolerance allows); errors point at `pointer`.
-fn largest_radius_um(distribution: &str, pointer: &str, tolerance: f64) -> Result<f64, FieldError> {
+/// The sizes of a distribution that set its rings, as the table truncates it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DropletSizes {
+    /// The largest radius, µm (the truncation with the tails the tolerance allows).
+    pub r_max_um: f64,
+    /// The effective radius r_eff = ⟨r³⟩/⟨r²⟩, µm.
+    pub r_eff_um: f64,
+    /// The effective variance v_eff (0 for one size).
+    pub v_eff: f64,
+}
+
+impl DropletSizes {
+    /// One size, `r_um`.
+    pub fn mono(r_um: f64) -> Self {
+        Self {
+            r_max_um: r_um,
+            r_eff_um: r_um,
+            v_eff: 0.0,
+        }
+    }
+
+    /// The sizes of a distribution written as a string (`gamma:reff_um=10,veff=0.01`, …), truncated
+    /// as a table at `tolerance` truncates it; errors point at `pointer`.
+    pub fn of(distribution: &str, pointer: &str, tolerance: f64) -> Result<Self, FieldError> {
+        sizes_of(distribution, pointer, tolerance)
+    }
+
+    /// The radius whose rings the wavelengths must follow, µm: `r_eff (1 + 2 √v_eff)`, at most
+    /// `r_max` (the largest droplets that carry weight in the rings: a polydisperse glory is an
+    /// r²-weighted sum, and beyond two standard deviations of that weight the rings are washed
+    /// out anyway).
+    pub fn ring_radius_um(&self) -> f64 {
+        (self.r_eff_um * (1.0 + 2.0 * self.v_eff.max(0.0).sqrt())).min(self.r_max_um)
+    }
+
+    /// The spread of the r²-weighted radii, µm: `r_eff √v_eff`.
+    pub fn sigma_um(&self) -> f64 {
+        self.r_eff_um * self.v_eff.max(0.0).sqrt()
+    }
+}
+
+fn sizes_of(distribution: &str, pointer: &str, tolerance: f64) -> Result<DropletSizes, FieldError> {
     let d = glory_request::parse_distribution(distribution, tolerance * glory_request::TAIL_SHARE)
         .map_err(|e| FieldError {
             pointer: pointer.into(),
             ..e
         })?;
-    Ok(glory_request::truncated(&d)
-        .map_err(|e| {
-            err(
-                pointer,
-                short_numbers(&e.to_string()),
-                "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
-            )
-        })?
-        .range()
-        .1)
+    let bad = |e: glory_optics::OpticsError| {
+        err(
+            pointer,
+            short_numbers(&e.to_string()),
+            "gamma:…, lognormal:…, mono:…, modgamma:…, preset:NAME",
+        )
+    };
+    let t = glory_request::truncated(&d).map_err(bad)?;
+    let r_max_um = t.range().1;
+    let (r_eff_um, v_eff) = if t.range().0 >= r_max_um {
+        (r_max_um, 0.0)
+    } else {
+        let m = t.moments().map_err(bad)?;
+        (m.r_eff_um, m.v_eff)
+    };
+    Ok(DropletSizes {
+        r_max_um,
+        r_eff_um,
+        v_eff,
+    })
 }
 
 /// The angle grid of the full table a scene needs: θ from 180° − (γ_max + the sun's radius + 0.1°)
@@ -183,9 +232,19 @@ fn angle_grid(scene: &Scene, step_deg: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Default colour accuracy of a picture against one from the full table: mean CIEDE2000 over
-/// pixels (1 is about a just-noticeable difference side by side).
+/// Default colour accuracy of a picture against one from the full table: the 95th percentile of
+/// CIEDE2000 over the pixels inside the rings (γ up to the fifth ring, `compare.rs`), before
+/// clipping (1 is about a just-noticeable difference side by side).
 pub const DEFAULT_DELTA_E_TARGET: f64 = 1.0;
+
+/// Wavelength samples per colour oscillation of the rings, at the wavelength that needs the most
+/// (measured: `render/tests/it/sizing.rs`).
+pub const SAMPLES_PER_OSCILLATION: f64 = 3.0;
+/// The ring contrast, relative to that of one droplet size under a point sun, below which rings do
+/// not count as visible for the wavelength grid.
+pub const VISIBLE_RING_CONTRAST: f64 = 0.1;
+/// Most wavelengths a scene-sized table gets (1 nm apart over 380–780 nm, the CMFs' own step).
+pub const MAX_WAVELENGTHS: usize = 401;
 
 /// The smallest table that renders a scene within a colour target: see [`scene_sized`].
 #[derive(Debug, Clone, PartialEq)]
@@ -213,21 +272,75 @@ impl TableSizing {
     }
 }
 
-/// Size a scene's table to what its picture can show, within `delta_e_target` (mean CIEDE2000 over
-/// pixels against the picture from the full table of [`angles_for`], 41 wavelengths, tolerance
-/// 1e-2). `r_max_um` is the largest droplet of the distribution.
+/// The number of wavelengths over 380–780 nm that sample the rings' colour oscillations of a scene
+/// with these droplets (the largest over `sizes`), before any floor from a colour target.
+///
+/// At a fixed angle γ from the antisolar point the glory's intensity oscillates as
+/// `cos(4π r γ/λ)` (rings of period ≈ λ/(2r), PHYSICS.md §3), so across λ_min–λ_max it makes
+/// `2 r γ (1/λ_min − 1/λ_max)` oscillations, fastest in λ at the blue end: a uniform grid needs a
+/// step `Δλ ≤ λ²/(S · 2 r γ)` with S = [`SAMPLES_PER_OSCILLATION`]. `r` is
+/// [`DropletSizes::ring_radius_um`]; γ is the largest angle at which that wavelength's rings are
+/// still visible, the smaller of the picture's farthest corner and the angle where the rings'
+/// contrast falls to [`VISIBLE_RING_CONTRAST`]: the size spread σ damps them as
+/// `exp(−(4π γ σ/λ)²/2)` (a Gaussian spread of phase) and the sun's disk of radius ρ, at any γ,
+/// as the envelope of `2 J₁(x)/x`, `x = 4π ρ r/λ` (bounded by `(2/x)·√(2/(πx))`), so a point sun,
+/// one droplet size or big drops get more wavelengths, and a narrow fog little more than its floor.
+pub fn ring_wavelengths(scene: &Scene, sizes: &[DropletSizes]) -> usize {
+    let gamma_pic = scene.max_gamma_deg().to_radians();
+    let rho = (scene.sun.angular_diameter_deg / 2.0).to_radians();
+    let mut step_um = f64::INFINITY;
+    for d in sizes {
+        let r = d.ring_radius_um().max(1e-3);
+        let sigma = d.sigma_um();
+        for k in 0..=400 {
+            let l = (380.0 + k as f64) * 1e-3;
+            let x = 4.0 * std::f64::consts::PI * rho * r / l;
+            let disk = if x > 0.0 {
+                (2.0 / x * (2.0 / (std::f64::consts::PI * x)).sqrt()).min(1.0)
+            } else {
+                1.0
+            };
+            if disk <= VISIBLE_RING_CONTRAST {
+                continue;
+            }
+            let gamma_spread = if sigma > 0.0 {
+                l * (2.0 * (disk / VISIBLE_RING_CONTRAST).ln()).sqrt()
+                    / (4.0 * std::f64::consts::PI * sigma)
+            } else {
+                f64::INFINITY
+            };
+            let gamma = gamma_pic.min(gamma_spread);
+            if gamma > 0.0 {
+                step_um = step_um.min(l * l / (SAMPLES_PER_OSCILLATION * 2.0 * r * gamma));
+            }
+        }
+    }
+    if step_um.is_finite() {
+        ((0.4 / step_um).ceil() as usize + 1).clamp(2, MAX_WAVELENGTHS)
+    } else {
+        2
+    }
+}
+
+/// Size a scene's table to what its picture can show, within `delta_e_target` (95th percentile of
+/// CIEDE2000 inside the rings against the picture from the full table of [`angles_for`], 41
+/// wavelengths, tolerance 1e-2), for droplets of `sizes` (one per region of the fog).
 ///
 /// * Angles: the scene's range ([`angles_for`]'s lower end, which has the sun's radius in it), at a
 ///   step no finer than the pixels resolve and no coarser than either a quarter of the sun's disk
 ///   (the renderer averages P11 over it) or an eighth of the finest ring period,
 ///   λ_min/(2 r_max) (PHYSICS.md §3: the period is ≈ λ/(2r)): `step = min(fov/width,
 ///   D_sun/4, P_min/8)`, within 0.01–0.25°.
-/// * Wavelengths and tolerance, by the target, from the measured speed–accuracy chart
-///   (docs/approximations.md): 20 nm steps and tolerance 3e-2 for a target of 1 or more; 10 nm and
-///   1e-2 (the full table's) for a target of 0.3 to 1; 5 nm and 3e-3 below.
-pub fn scene_sized(scene: &Scene, delta_e_target: f64, r_max_um: f64) -> TableSizing {
+/// * Wavelengths: the more of the colour target's floor and what the rings' oscillations need
+///   ([`ring_wavelengths`]), evenly over 380–780 nm. The floor, from the measured speed–accuracy
+///   chart (docs/approximations.md): 21 (20 nm) for a target of 1 or more; 41 (10 nm) for 0.3 to 1;
+///   81 (5 nm) below.
+/// * Tolerance, by the target: 3e-2 for 1 or more, 1e-2 (the full table's) for 0.3 to 1, 3e-3
+///   below.
+pub fn scene_sized(scene: &Scene, delta_e_target: f64, sizes: &[DropletSizes]) -> TableSizing {
+    let r_max_um = sizes.iter().map(|d| d.r_max_um).fold(0.01, f64::max);
     let pitch = scene.camera.fov_deg / scene.camera.width.max(1) as f64;
-    let ring = (0.380 / (2.0 * r_max_um.max(0.01))).to_degrees();
+    let ring = (0.380 / (2.0 * r_max_um)).to_degrees();
     let step = pitch
         .min(scene.sun.angular_diameter_deg / 4.0)
         .min(ring / 8.0)
@@ -237,13 +350,14 @@ pub fn scene_sized(scene: &Scene, delta_e_target: f64, r_max_um: f64) -> TableSi
         .windows(2)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max);
-    let (count, tolerance) = if delta_e_target >= 1.0 {
+    let (floor, tolerance) = if delta_e_target >= 1.0 {
         (21, 3e-2)
     } else if delta_e_target >= 0.3 {
         (41, 1e-2)
     } else {
         (81, 3e-3)
     };
+    let count = ring_wavelengths(scene, sizes).max(floor);
     let wavelengths_nm = (0..count)
         .map(|k| 380.0 + 400.0 * k as f64 / (count - 1) as f64)
         .collect();

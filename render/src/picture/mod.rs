@@ -24,15 +24,19 @@ use glory_request::{FieldError, StrOr, TableSpec, short, short_numbers};
 use serde::Deserialize;
 
 use crate::Scene;
+use crate::colour::Tone;
 use crate::png::BitDepth;
 use crate::presets::{PRESETS, Preset, preset};
-use crate::scene::Density;
+use crate::scene::{Density, WhitePoint};
 
 mod camera;
 mod droplets;
 mod sun;
 
-pub use droplets::{DEFAULT_DELTA_E_TARGET, TableSizing, angles_for, scene_sized};
+pub use droplets::{
+    DEFAULT_DELTA_E_TARGET, DropletSizes, MAX_WAVELENGTHS, SAMPLES_PER_OSCILLATION, TableSizing,
+    VISIBLE_RING_CONTRAST, angles_for, ring_wavelengths, scene_sized,
+};
 
 /// A picture request as people write it: the CLI's flags or the query string of
 /// `GET /v1/render.png`, every field optional (the preset fills in the rest).
@@ -72,6 +76,15 @@ pub struct PictureSpec {
     pub exposure: Option<String>,
     /// Bits per channel of the PNG: 8 or 16.
     pub bits: Option<u8>,
+    /// How the PNG holds colours brighter than its white: `compress` (the default: hue-preserving
+    /// highlight compression) or `clip` (each channel clipped at 1, linear below).
+    pub tone: Option<String>,
+    /// The picture's white: `sunlight` (the default: the sunlight at the fog, so a low sun's warmth
+    /// is removed) or `d65` (daylight, which keeps it).
+    pub white: Option<String>,
+    /// A linear polariser on the camera: its axis in degrees anticlockwise from the picture's
+    /// horizontal (0 to 180), or `none` (the default).
+    pub polariser_deg: Option<String>,
 }
 
 /// Wavelength grid of a picture's full table (the reference a scene-sized table is measured against):
@@ -95,6 +108,8 @@ pub struct PicturePlan {
     /// The second region's table (same wavelengths and angles), when the fog has two regions.
     pub second_table: Option<TableSpec>,
     pub bits: BitDepth,
+    /// How the PNG holds colours brighter than its white.
+    pub tone: Tone,
     /// Every parameter, defaults filled in (for [`PicturePlan::canonical_query`]).
     resolved: Resolved,
 }
@@ -146,10 +161,19 @@ impl PicturePlan {
             ),
             _ => String::new(),
         };
+        let white = match s.white {
+            WhitePoint::Sunlight => "sunlight",
+            WhitePoint::D65 => "d65",
+        };
+        let polariser = match s.camera.polariser_deg {
+            None => "none".to_owned(),
+            Some(p) => p.to_string(),
+        };
         format!(
             "preset={}&sun_elevation_deg={}&sun_azimuth_deg={}&sun_spectrum={}&distribution={}\
              {second}&{density}&width={}&height={}\
-             &fov_deg={}&wavelengths_nm={}&tolerance={}&exposure={}&bits={}",
+             &fov_deg={}&wavelengths_nm={}&tolerance={}&exposure={}&bits={}\
+             &tone={}&white={white}&polariser_deg={polariser}",
             self.preset.name,
             s.sun.elevation_deg,
             s.sun.azimuth_deg,
@@ -164,7 +188,8 @@ impl PicturePlan {
             match self.bits {
                 BitDepth::Eight => 8,
                 BitDepth::Sixteen => 16,
-            }
+            },
+            self.tone.name(),
         )
     }
 }
@@ -210,7 +235,7 @@ pub fn plan(spec: &PictureSpec) -> Result<PicturePlan, FieldError> {
     })?;
     let mut scene = (preset.scene)();
     let sun_spectrum = sun::apply(spec, preset, &mut scene)?;
-    let (exposure, bits) = camera::apply(spec, &mut scene)?;
+    let (exposure, bits, tone) = camera::apply(spec, &mut scene)?;
     scene
         .validate()
         .map_err(|e| err("", short_numbers(&e.0), "the preset's own ranges"))?;
@@ -221,6 +246,7 @@ pub fn plan(spec: &PictureSpec) -> Result<PicturePlan, FieldError> {
         table: t.table,
         second_table: t.second_table,
         bits,
+        tone,
         resolved: Resolved {
             distribution: t.distribution,
             second_distribution: t.second_distribution,
@@ -265,7 +291,7 @@ pub fn render_png_with(
 ) -> Result<Vec<u8>, crate::RenderError> {
     let img = render_image(plan, table, second, progress)?;
     let mut out = Vec::new();
-    crate::png::write_png(&img, plan.bits, &mut out)?;
+    crate::png::write_png(&img, plan.bits, plan.tone, &mut out)?;
     Ok(out)
 }
 
@@ -306,6 +332,10 @@ mod tests {
             (("exposure", "-2"), "/exposure"),
             (("sun_spectrum", "led"), "/sun_spectrum"),
             (("distribution", "@/etc/passwd"), "/distribution"),
+            (("tone", "filmic"), "/tone"),
+            (("white", "d50"), "/white"),
+            (("polariser_deg", "200"), "/polariser_deg"),
+            (("polariser_deg", "north"), "/polariser_deg"),
         ] {
             let e = plan(&query(&[q])).unwrap_err();
             assert_eq!(e.pointer, pointer, "{q:?}: {e}");

@@ -10,7 +10,7 @@
 use glory_optics::solar::SolarSpectrum;
 use glory_render::colour::{LUMA, ToRgb};
 use glory_render::light::{paper_blackbody, sun_at_fog};
-use glory_render::png::{BitDepth, srgb_bytes};
+use glory_render::png::{BitDepth, Tone, srgb_bytes};
 use glory_render::{Image, Scene};
 use serde_json::json;
 
@@ -71,7 +71,7 @@ fn case(name: &str, grid: &[f64], scene: &Scene) -> serde_json::Value {
         pixels,
         exposure_scale: 1.0,
     };
-    let bytes = srgb_bytes(&img, BitDepth::Sixteen);
+    let bytes = srgb_bytes(&img, BitDepth::Sixteen, Tone::Clip);
     for (i, (name, values, lin)) in scaled.into_iter().enumerate() {
         let enc: Vec<f64> = (0..3)
             .map(|c| {

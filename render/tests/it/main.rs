@@ -1,6 +1,8 @@
 //! The renderer's integration tests: one test binary, one module per subject.
 
 mod colour_science;
+mod colour_tone;
+mod polarisation;
 mod render;
 mod render_output;
 mod render_presets;

@@ -165,7 +165,7 @@ fn a_spectrally_flat_scene_is_neutral_grey() {
     // The shadow is there (and neutral too).
     assert!(darkest < 0.9 * lum(img.at(2, 2)), "{darkest}");
     // In 8-bit sRGB too.
-    let bytes = glory_render::png::srgb_bytes(&img, Default::default());
+    let bytes = glory_render::png::srgb_bytes(&img, Default::default(), Default::default());
     for p in bytes.chunks(3) {
         assert!((p[0] as i32 - p[1] as i32).abs() <= 1 && (p[2] as i32 - p[1] as i32).abs() <= 1);
     }

@@ -46,8 +46,8 @@ fn decode(bytes: &[u8]) -> (png::BitDepth, Vec<f64>) {
 fn sixteen_bit_png_is_the_eight_bit_picture_with_finer_steps() {
     let img = picture();
     let (mut a, mut b) = (Vec::new(), Vec::new());
-    write_png(&img, BitDepth::Eight, &mut a).unwrap();
-    write_png(&img, BitDepth::Sixteen, &mut b).unwrap();
+    write_png(&img, BitDepth::Eight, Default::default(), &mut a).unwrap();
+    write_png(&img, BitDepth::Sixteen, Default::default(), &mut b).unwrap();
     let (d8, v8) = decode(&a);
     let (d16, v16) = decode(&b);
     assert_eq!((d8, d16), (png::BitDepth::Eight, png::BitDepth::Sixteen));
