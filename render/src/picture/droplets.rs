@@ -243,8 +243,14 @@ pub const SAMPLES_PER_OSCILLATION: f64 = 3.0;
 /// The ring contrast, relative to that of one droplet size under a point sun, below which rings do
 /// not count as visible for the wavelength grid.
 pub const VISIBLE_RING_CONTRAST: f64 = 0.1;
-/// Most wavelengths a scene-sized table gets (1 nm apart over 380–780 nm, the CMFs' own step).
-pub const MAX_WAVELENGTHS: usize = 401;
+/// Most wavelengths a scene-sized table gets (0.5 nm apart over 380–780 nm).
+pub const MAX_WAVELENGTHS: usize = 801;
+/// The shortest period in size parameter x of the ripple of one sphere's near-backward scattering
+/// that the wavelengths follow: water spheres' backscatter oscillates with Δx ≈ 0.81 and, nearly as
+/// strongly, its harmonic 0.41 (measured with miepython's Q_back over x = 60–90 and 150–180; Bryant
+/// & Cox 1966, JOSA 56, 1529, describe the 0.8 ripple). It is there at every angle of the glory,
+/// independent of γ, and a size spread of a few nanometres washes it out.
+pub const RIPPLE_PERIOD_X: f64 = 0.41;
 
 /// The smallest table that renders a scene within a colour target: see [`scene_sized`].
 #[derive(Debug, Clone, PartialEq)]
@@ -285,6 +291,11 @@ impl TableSizing {
 /// `exp(−(4π γ σ/λ)²/2)` (a Gaussian spread of phase) and the sun's disk of radius ρ, at any γ,
 /// as the envelope of `2 J₁(x)/x`, `x = 4π ρ r/λ` (bounded by `(2/x)·√(2/(πx))`), so a point sun,
 /// one droplet size or big drops get more wavelengths, and a narrow fog little more than its floor.
+///
+/// And the ripple: one sphere's glory also oscillates in x = 2πr/λ with the period
+/// [`RIPPLE_PERIOD_X`] at every angle, which needs `Δλ ≤ λ² P_x/(2π r S)`, unless the size spread
+/// damps it below the visible contrast (`exp(−(2π σ_x/P_x)²/2)`, `σ_x = 2πσ/λ`): for one size that
+/// is the finest grid, [`MAX_WAVELENGTHS`].
 pub fn ring_wavelengths(scene: &Scene, sizes: &[DropletSizes]) -> usize {
     let gamma_pic = scene.max_gamma_deg().to_radians();
     let rho = (scene.sun.angular_diameter_deg / 2.0).to_radians();
@@ -314,6 +325,18 @@ pub fn ring_wavelengths(scene: &Scene, sizes: &[DropletSizes]) -> usize {
                 step_um = step_um.min(l * l / (SAMPLES_PER_OSCILLATION * 2.0 * r * gamma));
             }
         }
+        for k in [0, 400] {
+            let l = (380.0 + k as f64) * 1e-3;
+            let sigma_x = 2.0 * std::f64::consts::PI * sigma / l;
+            let phase = 2.0 * std::f64::consts::PI * sigma_x / RIPPLE_PERIOD_X;
+            if (-0.5 * phase * phase).exp() > VISIBLE_RING_CONTRAST {
+                let r = d.r_max_um.max(1e-3);
+                step_um = step_um.min(
+                    l * l * RIPPLE_PERIOD_X
+                        / (2.0 * std::f64::consts::PI * r * SAMPLES_PER_OSCILLATION),
+                );
+            }
+        }
     }
     if step_um.is_finite() {
         ((0.4 / step_um).ceil() as usize + 1).clamp(2, MAX_WAVELENGTHS)
@@ -328,7 +351,8 @@ pub fn ring_wavelengths(scene: &Scene, sizes: &[DropletSizes]) -> usize {
 ///
 /// * Angles: the scene's range ([`angles_for`]'s lower end, which has the sun's radius in it), at a
 ///   step no finer than the pixels resolve and no coarser than either a quarter of the sun's disk
-///   (the renderer averages P11 over it) or an eighth of the finest ring period,
+///   (the renderer averages P11 over it; no bound for a point sun) or an eighth of the finest ring
+///   period,
 ///   λ_min/(2 r_max) (PHYSICS.md §3: the period is ≈ λ/(2r)): `step = min(fov/width,
 ///   D_sun/4, P_min/8)`, within 0.01–0.25°.
 /// * Wavelengths: the more of the colour target's floor and what the rings' oscillations need
@@ -341,10 +365,12 @@ pub fn scene_sized(scene: &Scene, delta_e_target: f64, sizes: &[DropletSizes]) -
     let r_max_um = sizes.iter().map(|d| d.r_max_um).fold(0.01, f64::max);
     let pitch = scene.camera.fov_deg / scene.camera.width.max(1) as f64;
     let ring = (0.380 / (2.0 * r_max_um)).to_degrees();
-    let step = pitch
-        .min(scene.sun.angular_diameter_deg / 4.0)
-        .min(ring / 8.0)
-        .clamp(0.01, 0.25);
+    // A point sun blurs nothing: only the pixels and the rings bound the step then.
+    let disk = match scene.sun.angular_diameter_deg {
+        d if d > 0.0 => d / 4.0,
+        _ => f64::INFINITY,
+    };
+    let step = pitch.min(disk).min(ring / 8.0).clamp(0.01, 0.25);
     let angles_deg = angle_grid(scene, step);
     let angle_step_deg = angles_deg
         .windows(2)

@@ -6,3 +6,4 @@ mod polarisation;
 mod render;
 mod render_output;
 mod render_presets;
+mod sizing;
