@@ -4,8 +4,12 @@
 //!   [`PhaseMethod`] and setting, each timed (wall-clock seconds on this machine), its phase function
 //!   compared with an exact, finely sampled reference over 170–180° ([`p11_error`]: relative L2 over
 //!   those angles and every common wavelength), its picture rendered with the reference's exposure
-//!   and compared pixel by pixel ([`delta_e`]: CIEDE2000 of the displayed, clipped colours; the
-//!   `delta_e2000` column is the **mean over pixels**, `delta_e2000_p95` the 95th percentile). The
+//!   and compared pixel by pixel: inside the rings ([`glory_render::compare::glory_delta_e`]:
+//!   CIEDE2000 of the unclipped linear colours within the fifth ring, `delta_e2000_rings_p95` and
+//!   `delta_e2000_rings_max`, the measure that is plotted and that sizes tables) and over the whole
+//!   picture ([`delta_e`]: of the displayed, clipped colours, `delta_e2000` the mean over pixels,
+//!   `delta_e2000_p95` the 95th percentile; most pixels are plain fog, so it rates even a picture
+//!   without a glory well). The
 //!   scene-sized table ([`glory_render::picture::scene_sized`]) is one more row. Seconds against error,
 //!   log–log, with the Pareto front (no other row is both faster and more accurate) drawn.
 //! * [`stability`]: single spheres over a grid of (x, Re m, Im m), each method's P11 over 170–180°
@@ -45,6 +49,10 @@ pub struct SpeedRow {
     pub delta_e2000: f64,
     /// 95th percentile of CIEDE2000 over pixels.
     pub delta_e2000_p95: f64,
+    /// 95th percentile of CIEDE2000 inside the rings, before clipping.
+    pub rings_p95: f64,
+    /// Largest CIEDE2000 inside the rings, before clipping.
+    pub rings_max: f64,
     /// Number of angles × wavelengths the table holds.
     pub table_values: usize,
     /// The method that produced the numbers (differs from `method` after a fallback).
@@ -243,6 +251,16 @@ pub fn speed_accuracy(
     )?;
     let ref_img = render_fixed(scene, &reference, None)?;
     let k = ref_img.exposure_scale;
+    // Inside the rings: out to the fifth ring of the distribution's effective radius.
+    let r_eff = glory_render::picture::DropletSizes::of(dist, "/distribution", ref_tol)
+        .map_err(|e| e.to_string())?
+        .r_eff_um;
+    let gamma = render::compare::rings_gamma_deg(r_eff);
+    let rings = |img: &Image| -> Result<(f64, f64), String> {
+        let (p95, max, _) =
+            render::compare::glory_delta_e(img, &ref_img, scene, gamma).map_err(|e| e.0)?;
+        Ok((p95, max))
+    };
     rows.push(SpeedRow {
         method: "exact".into(),
         setting: format!("reference tolerance={ref_tol} step/2"),
@@ -250,6 +268,8 @@ pub fn speed_accuracy(
         p11_error: 0.0,
         delta_e2000: 0.0,
         delta_e2000_p95: 0.0,
+        rings_p95: 0.0,
+        rings_max: 0.0,
         table_values: reference.p11.len(),
         used: "exact".into(),
     });
@@ -259,6 +279,7 @@ pub fn speed_accuracy(
         let (t, secs, used) = timed_build(&full, m)?;
         let img = render_fixed(scene, &t, Some(k))?;
         let (mean, p95) = delta_e(&img, &ref_img)?;
+        let (rings_p95, rings_max) = rings(&img)?;
         let setting = match m {
             PhaseMethod::Exact => format!("full table tolerance={full_tol}"),
             _ => m.setting(),
@@ -270,6 +291,8 @@ pub fn speed_accuracy(
             p11_error: p11_error(&t, &reference),
             delta_e2000: mean,
             delta_e2000_p95: p95,
+            rings_p95,
+            rings_max,
             table_values: t.p11.len(),
             used: used.name().into(),
         });
@@ -277,9 +300,12 @@ pub fn speed_accuracy(
     }
     // The scene-sized table, as `glory render` builds it by default.
     let (t, secs, _) = timed_build(&plan.table, PhaseMethod::Exact)?;
-    let sizing = picture::scene_sized(scene, picture::DEFAULT_DELTA_E_TARGET, r_max_of(dist)?);
+    let sizes = picture::DropletSizes::of(dist, "/distribution", picture::DEFAULT_TOLERANCE)
+        .map_err(|e| e.to_string())?;
+    let sizing = picture::scene_sized(scene, picture::DEFAULT_DELTA_E_TARGET, &[sizes]);
     let img = render_fixed(scene, &t, Some(k))?;
     let (mean, p95) = delta_e(&img, &ref_img)?;
+    let (rings_p95, rings_max) = rings(&img)?;
     rows.push(SpeedRow {
         method: "scene-sized".into(),
         setting: sizing.describe(),
@@ -287,6 +313,8 @@ pub fn speed_accuracy(
         p11_error: p11_error(&t, &reference),
         delta_e2000: mean,
         delta_e2000_p95: p95,
+        rings_p95,
+        rings_max,
         table_values: t.p11.len(),
         used: "exact".into(),
     });
@@ -296,32 +324,29 @@ pub fn speed_accuracy(
     Ok(rows)
 }
 
-/// Largest droplet radius of a distribution string once truncated as a table truncates it, µm.
-pub fn r_max_of(dist: &str) -> Result<f64, String> {
-    let d = glory_request::parse_distribution(
-        dist,
-        picture::DEFAULT_TOLERANCE * glory_request::TAIL_SHARE,
-    )
-    .map_err(|e| e.to_string())?;
-    let t = glory_request::truncated(&d).map_err(|e| e.to_string())?;
-    Ok(t.range().1)
-}
-
 fn row_line(r: &SpeedRow) -> String {
     format!(
-        "{:<18} {:<36} {:>9.3} s  p11 {:>9.2e}  ΔE mean {:>7.3} p95 {:>7.3}",
-        r.method, r.setting, r.seconds, r.p11_error, r.delta_e2000, r.delta_e2000_p95
+        "{:<18} {:<36} {:>9.3} s  p11 {:>9.2e}  ΔE rings p95 {:>7.3} max {:>7.3}  all mean {:>7.3} p95 {:>7.3}",
+        r.method,
+        r.setting,
+        r.seconds,
+        r.p11_error,
+        r.rings_p95,
+        r.rings_max,
+        r.delta_e2000,
+        r.delta_e2000_p95
     )
 }
 
 fn write_speed_csv(path: &Path, rows: &[SpeedRow]) -> Result<(), String> {
     let mut s = String::from(
-        "method,setting,seconds,p11_error,delta_e2000,delta_e2000_p95,table_values,used,pareto\n",
+        "method,setting,seconds,p11_error,delta_e2000,delta_e2000_p95,table_values,used,pareto,\
+         delta_e2000_rings_p95,delta_e2000_rings_max\n",
     );
-    let front = pareto(rows, |r| r.delta_e2000);
+    let front = pareto(rows, |r| r.rings_p95);
     for (i, r) in rows.iter().enumerate() {
         s.push_str(&format!(
-            "{},{},{:.6},{:.6e},{:.6},{:.6},{},{},{}\n",
+            "{},{},{:.6},{:.6e},{:.6},{:.6},{},{},{},{:.6},{:.6}\n",
             r.method,
             r.setting.replace(',', ";"),
             r.seconds,
@@ -330,7 +355,9 @@ fn write_speed_csv(path: &Path, rows: &[SpeedRow]) -> Result<(), String> {
             r.delta_e2000_p95,
             r.table_values,
             r.used,
-            front.contains(&i)
+            front.contains(&i),
+            r.rings_p95,
+            r.rings_max
         ));
     }
     write_file(path, s.as_bytes())
@@ -401,7 +428,11 @@ fn plot_speed(path: &Path, rows: &[SpeedRow], quick: bool) -> Result<(), String>
             |r| r.p11_error,
             1e-6,
         ),
-        ("picture ΔE2000, mean over pixels", |r| r.delta_e2000, 1e-3),
+        (
+            "picture ΔE2000 inside the rings, 95th percentile",
+            |r| r.rings_p95,
+            1e-3,
+        ),
     ];
     let t_min = rows.iter().map(|r| r.seconds).fold(f64::INFINITY, f64::min);
     let t_max = rows.iter().map(|r| r.seconds).fold(0.0, f64::max);

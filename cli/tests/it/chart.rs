@@ -158,9 +158,13 @@ fn chart_errors_are_one_line_and_exit_2() {
 }
 
 /// The picture from the scene-sized table (what `glory render` builds by default) is within the
-/// colour target of the one from the full table, and the table costs less.
+/// colour target of the one from the full table inside the rings (95th percentile of ΔE2000 before
+/// clipping), and the table costs less. The measure can fail: three wavelengths are far off, and a
+/// picture with no glory at all (Jendersie–d'Eon's HG + Draine blend) scores high inside the rings
+/// where the whole picture's mean rates it low.
 #[test]
 fn scene_sized_table_is_within_the_colour_target_and_cheaper() {
+    use glory_render::compare::{glory_delta_e, rings_gamma_deg};
     let spec = PictureSpec {
         width: Some(96),
         height: Some(72),
@@ -195,16 +199,36 @@ fn scene_sized_table_is_within_the_colour_target_and_cheaper() {
     let img_f = render::render(&plan.scene, &Droplets::from_table(&tf).unwrap(), &|_| {}).unwrap();
     let mut scene = plan.scene.clone();
     scene.exposure = render::scene::Exposure::Fixed(img_f.exposure_scale);
-    let img_s = render::render(&scene, &Droplets::from_table(&ts).unwrap(), &|_| {}).unwrap();
-    let (mean, p95) = chart::delta_e(&img_s, &img_f).unwrap();
+    let gamma = rings_gamma_deg(10.0);
+    let rings = |t: &glory_format::Table| {
+        let img = render::render(&scene, &Droplets::from_table(t).unwrap(), &|_| {}).unwrap();
+        let (p95, max, n) = glory_delta_e(&img, &img_f, &scene, gamma).unwrap();
+        (p95, max, n, chart::delta_e(&img, &img_f).unwrap().0)
+    };
+    let (p95, max, n, mean) = rings(&ts);
+    eprintln!(
+        "scene-sized: rings p95 {p95:.3} max {max:.3} ({n} pixels); whole picture mean {mean:.3}"
+    );
+    assert!(n > 1000, "{n} pixels inside the rings");
     assert!(
-        mean <= picture::DEFAULT_DELTA_E_TARGET,
-        "mean ΔE2000 {mean} (p95 {p95})"
+        p95 <= picture::DEFAULT_DELTA_E_TARGET,
+        "p95 ΔE2000 in the rings {p95} (max {max})"
     );
     // And the comparison can fail: a table of three wavelengths is far off.
     let mut coarse = plan.table.clone();
     coarse.wavelengths_nm = StrOr::Value(vec![450.0, 550.0, 650.0]);
     let tc = glory_request::build(&glory_request::prepare(&coarse).unwrap(), &|_| {}).unwrap();
-    let img_c = render::render(&scene, &Droplets::from_table(&tc).unwrap(), &|_| {}).unwrap();
-    assert!(chart::delta_e(&img_c, &img_f).unwrap().0 > picture::DEFAULT_DELTA_E_TARGET);
+    assert!(rings(&tc).0 > picture::DEFAULT_DELTA_E_TARGET);
+    // No glory at all: high inside the rings, though the whole picture's mean is far lower.
+    let jd = glory_optics::approx::build(
+        glory_optics::approx::PhaseMethod::JendersieDEon,
+        &ps.request,
+        glory_optics::approx::Fallback::Refuse,
+        &|_| {},
+    )
+    .unwrap();
+    let (p95, _, _, mean) = rings(&glory_request::to_format(&ps, &jd.table));
+    eprintln!("no glory: rings p95 {p95:.3}; whole picture mean {mean:.3}");
+    assert!(p95 > 3.0 * picture::DEFAULT_DELTA_E_TARGET, "{p95}");
+    assert!(p95 > 2.0 * mean, "{p95} vs {mean}");
 }
