@@ -1,21 +1,19 @@
-//! The optional bearer token in front of the computing routes.
+//! The optional bearer token: reading it, comparing it, and the 401 without it.
 //!
-//! With `--auth-token` (or `GLORY_AUTH_TOKEN`) set, every request that can start work — any
-//! method but `GET`, `HEAD` and `OPTIONS`, i.e. `POST /v1/luts` — must carry
-//! `Authorization: Bearer <token>`; without it, or with another token, the answer is 401
-//! `application/problem+json` with `WWW-Authenticate: Bearer`. Reading tables, jobs, health,
-//! metrics and the API document stays public, so caches and probes need no secret. Without a
-//! token configured nothing is checked.
+//! With `--auth-token` (or `GLORY_AUTH_TOKEN`) set, every request with a method other than
+//! `GET`, `HEAD` and `OPTIONS` (`POST /v1/luts`) must carry `Authorization: Bearer <token>`;
+//! without it, or with another token, the answer is 401 `application/problem+json` with
+//! `WWW-Authenticate: Bearer`. A `GET` that would start a computation (a picture whose table
+//! is not cached) is held to the token by the admission policy (`admission.rs`, `--anonymous`).
+//! Reading tables, jobs, health, metrics and the API document stays public, so caches and
+//! probes need no secret. Without a token configured nothing is checked.
 //!
 //! The token travels in clear inside the request: terminate TLS at the load balancer
 //! (deploy/README.md). Tokens are compared in constant time.
 
-use axum::extract::{Request, State};
 use axum::http::{HeaderValue, Method, StatusCode, header};
-use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use crate::AppState;
 use crate::problem::Problem;
 
 /// The problem type of a missing or wrong token.
@@ -26,35 +24,23 @@ pub fn is_public(method: &Method) -> bool {
     matches!(*method, Method::GET | Method::HEAD | Method::OPTIONS)
 }
 
-/// The middleware: lets public methods through, and the others only with the token.
-pub async fn require_bearer(State(state): State<AppState>, req: Request, next: Next) -> Response {
-    let Some(want) = state
-        .config()
-        .auth_token
-        .as_deref()
-        .filter(|t| !t.is_empty())
-    else {
-        return next.run(req).await;
-    };
-    if is_public(req.method()) {
-        return next.run(req).await;
-    }
-    let given = req
-        .headers()
+/// The token an `Authorization: Bearer <token>` header gives, if any.
+pub fn given_token(headers: &axum::http::HeaderMap) -> Option<&str> {
+    headers
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
-        .and_then(bearer_token);
-    match given {
-        Some(t) if constant_time_eq(t.as_bytes(), want.as_bytes()) => next.run(req).await,
-        Some(_) => unauthorized(
-            req.uri().path(),
-            "the bearer token is not the configured one",
-        ),
-        None => unauthorized(
-            req.uri().path(),
-            "this route needs `Authorization: Bearer <token>`",
-        ),
-    }
+        .and_then(bearer_token)
+}
+
+/// The 401 of a request that gave `given` (or nothing) where `want` is needed.
+pub fn refuse(path: &str, given: Option<&str>, want: &str) -> Response {
+    let detail = match given {
+        Some(t) if !constant_time_eq(t.as_bytes(), want.as_bytes()) => {
+            "the bearer token is not the configured one"
+        }
+        _ => "this route needs `Authorization: Bearer <token>`",
+    };
+    unauthorized(path, detail)
 }
 
 /// The token of an `Authorization: Bearer <token>` value (scheme case-insensitive, RFC 6750 §2.1).

@@ -67,14 +67,88 @@ pub struct Config {
     #[arg(long, env = "GLORY_SHUTDOWN_GRACE_S", default_value_t = 30.0)]
     pub shutdown_grace_s: f64,
 
-    /// Bearer token required by the computing routes (POST /v1/luts); GETs stay public. Unset or
+    /// Bearer token required by every route that starts a computation beyond what
+    /// `--anonymous` allows (POST /v1/luts; GET /v1/render.png of a table not cached). Unset or
     /// empty: no token is checked. Prefer the environment variable (a flag shows in `ps`).
     #[arg(long, env = "GLORY_AUTH_TOKEN", hide_env_values = true)]
     pub auth_token: Option<String>,
 
+    /// What a request without the bearer token may compute when a token is configured:
+    /// `compute` (anything, within its client's budget), `preview` (computations estimated at
+    /// most `--preview-seconds`, and what is cached), `cached` (only what is cached: tables in
+    /// the memory tier or the store, and pictures from them). Default: `preview` with a token,
+    /// `compute` without one (then every client is anonymous).
+    #[arg(long, env = "GLORY_ANONYMOUS", value_enum)]
+    pub anonymous: Option<AnonymousMode>,
+
+    /// Largest estimated compute time, seconds, of a computation that a client without the
+    /// token may start in `preview` mode (a small table or a picture's approximate preview).
+    #[arg(long, env = "GLORY_PREVIEW_SECONDS", default_value_t = 2.0)]
+    pub preview_seconds: f64,
+
+    /// Estimated compute-seconds that one anonymous client (by address) may start per
+    /// `--budget-window-s`: a token bucket, full at start, refilled evenly over the window;
+    /// past it, 429 with `Retry-After`.
+    #[arg(long, env = "GLORY_CLIENT_BUDGET_SECONDS", default_value_t = 3600.0)]
+    pub client_budget_seconds: f64,
+
+    /// The same budget for requests that carry the bearer token (all of them together).
+    #[arg(long, env = "GLORY_TOKEN_BUDGET_SECONDS", default_value_t = 86400.0)]
+    pub token_budget_seconds: f64,
+
+    /// The window over which a client's budget refills, seconds.
+    #[arg(long, env = "GLORY_BUDGET_WINDOW_S", default_value_t = 3600.0)]
+    pub budget_window_s: f64,
+
+    /// Key anonymous clients by the last address in `X-Forwarded-For` (set by a trusted proxy in
+    /// front) rather than by the connection's peer address.
+    #[arg(long, env = "GLORY_TRUST_FORWARDED_FOR", default_value_t = false)]
+    pub trust_forwarded_for: bool,
+
+    /// Threads of the rayon pool that builds heavy tables (estimated longer than
+    /// `--inline-seconds`). Its threads run at a lower CPU priority (`--compute-nice`).
+    #[arg(long, env = "GLORY_COMPUTE_THREADS", default_value_t = default_workers())]
+    pub compute_threads: usize,
+
+    /// Threads of the rayon pool that builds small tables (estimated at most
+    /// `--inline-seconds`): a heavy job never runs on them.
+    #[arg(long, env = "GLORY_SMALL_THREADS", default_value_t = default_workers())]
+    pub small_threads: usize,
+
+    /// Threads of the rayon pool that renders pictures.
+    #[arg(long, env = "GLORY_RENDER_THREADS", default_value_t = default_workers())]
+    pub render_threads: usize,
+
+    /// Worker slots kept for small tables, beyond `--workers`: a heavy job cannot take them,
+    /// and the queue keeps as many places for small tables.
+    #[arg(long, env = "GLORY_RESERVED_WORKERS", default_value_t = 1)]
+    pub reserved_workers: usize,
+
+    /// Nice value (0 to 19) of the heavy pool's threads, so that serving and small tables go
+    /// first on a busy machine. 0 leaves them as they are.
+    #[arg(long, env = "GLORY_COMPUTE_NICE", default_value_t = 10)]
+    pub compute_nice: i32,
+
+    /// Bytes that running computations may hold at once, by their estimated peak: a
+    /// computation waits in the queue until its estimate fits, and one larger than the whole
+    /// budget is refused (422). Default: `--memory-budget-bytes`.
+    #[arg(long, env = "GLORY_COMPUTE_MEMORY_BUDGET_BYTES")]
+    pub compute_memory_budget_bytes: Option<u64>,
+
     /// Log format.
     #[arg(long, env = "GLORY_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
+}
+
+/// What a request without the bearer token may compute (`--anonymous`).
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnonymousMode {
+    /// Anything, within the client's budget.
+    Compute,
+    /// Computations estimated at most `--preview-seconds`, and whatever is cached.
+    Preview,
+    /// Only what is cached.
+    Cached,
 }
 
 /// How log lines are written.
@@ -94,6 +168,27 @@ impl Config {
     /// The defaults (and environment), with the store at `store`: what tests start from.
     pub fn for_store(store: &str) -> Config {
         <Config as clap::Parser>::parse_from(["glory-server", "--store", store])
+    }
+
+    /// The configured bearer token, when one is set and not empty.
+    pub fn token(&self) -> Option<&str> {
+        self.auth_token.as_deref().filter(|t| !t.is_empty())
+    }
+
+    /// What a request without the token may compute: `--anonymous`, else `preview` with a
+    /// token and `compute` without.
+    pub fn anonymous_mode(&self) -> AnonymousMode {
+        self.anonymous.unwrap_or(if self.token().is_some() {
+            AnonymousMode::Preview
+        } else {
+            AnonymousMode::Compute
+        })
+    }
+
+    /// Bytes that running computations may hold at once.
+    pub fn compute_memory_budget(&self) -> u64 {
+        self.compute_memory_budget_bytes
+            .unwrap_or(self.memory_budget_bytes)
     }
 
     /// [`Config::request_timeout_s`] as a duration (at least 1 ms; non-finite means a day).

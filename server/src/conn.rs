@@ -94,7 +94,16 @@ pub(crate) async fn serve(
             () = &mut shutdown => break,
         };
         let builder = builder.clone();
-        let service = TowerToHyperService::new(app.clone());
+        // The peer's address travels with each request (`ConnectInfo`), for the per-client
+        // budgets of the admission policy.
+        let service = TowerToHyperService::new(tower::ServiceExt::map_request(
+            app.clone(),
+            move |mut req: Request<hyper::body::Incoming>| {
+                req.extensions_mut()
+                    .insert(axum::extract::ConnectInfo(peer));
+                req
+            },
+        ));
         let mut stop = stop_tx.subscribe();
         let open = open_rx.clone();
         tokio::spawn(async move {

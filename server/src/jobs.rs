@@ -295,7 +295,13 @@ impl Jobs {
         if let Some(entry) = state.cache().get(&prepared.id) {
             return Ok(Err(entry));
         }
-        if inner.in_flight.len() >= self.capacity {
+        // Small tables keep `--reserved-workers` places beyond the queue (pools.rs).
+        let capacity = if state.pools().is_small(&prepared) {
+            self.capacity + state.config().reserved_workers
+        } else {
+            self.capacity
+        };
+        if inner.in_flight.len() >= capacity {
             let soonest = inner
                 .in_flight
                 .values()
@@ -380,8 +386,13 @@ async fn run(
 ) {
     let jobs = state.jobs();
     let metrics = state.metrics().clone();
-    // The semaphore is never closed, so acquiring only fails if it were.
-    let permit = jobs.workers.clone().acquire_owned().await;
+    // A worker slot, its share of the memory budget and its rayon pool (pools.rs).
+    let peak = state.source().peak_bytes(&prepared);
+    let permit = state
+        .pools()
+        .acquire(&prepared, peak, jobs.workers.clone())
+        .await;
+    let pool = permit.pool();
     metrics.queue_depth.dec();
     metrics.running.inc();
     {
@@ -402,8 +413,8 @@ async fn run(
             "computing"
         );
         let progress = |f: f64| job2.set_progress(f);
-        let table = source
-            .compute(&prepared2, &progress)
+        let table = pool
+            .install(|| source.compute(&prepared2, &progress))
             .map_err(Failure::Compute)?;
         if table.id != prepared2.id {
             return Err(Failure::Internal(format!(

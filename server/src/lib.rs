@@ -20,6 +20,7 @@
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`], [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
+pub mod admission;
 pub mod auth;
 pub mod cache;
 pub mod config;
@@ -27,6 +28,7 @@ pub mod conn;
 pub mod jobs;
 pub mod lut_source;
 pub mod metrics;
+pub mod pools;
 pub mod problem;
 pub mod routes;
 pub mod source;
@@ -60,6 +62,8 @@ struct Inner {
     store: Store,
     jobs: Jobs,
     metrics: Arc<Metrics>,
+    admission: admission::Admission,
+    pools: pools::Pools,
     /// Pictures rendered at once (`GET /v1/render.png`): `--workers`.
     render_permits: Arc<tokio::sync::Semaphore>,
     shutting_down: AtomicBool,
@@ -81,6 +85,8 @@ impl AppState {
             store,
             source,
             metrics: Arc::new(Metrics::new()),
+            admission: admission::Admission::new(),
+            pools: pools::Pools::new(&config),
             render_permits: Arc::new(tokio::sync::Semaphore::new(config.workers.max(1))),
             shutting_down: AtomicBool::new(false),
             config,
@@ -104,6 +110,12 @@ impl AppState {
     }
     pub fn metrics(&self) -> &Arc<Metrics> {
         &self.0.metrics
+    }
+    pub fn admission(&self) -> &admission::Admission {
+        &self.0.admission
+    }
+    pub fn pools(&self) -> &pools::Pools {
+        &self.0.pools
     }
 
     /// The permits of the picture renderer (one per picture rendering now).
@@ -209,10 +221,11 @@ pub fn app(state: AppState) -> Router {
     let timeout = state.config().request_timeout();
     let body_limit = state.config().body_limit_bytes;
     routes::router(state.clone())
-        // The optional bearer token of the computing routes (before any body is read).
+        // Who is asking (the admission policy's caller), and the bearer token of the methods
+        // that are not GET, HEAD or OPTIONS (before any body is read).
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
-            auth::require_bearer,
+            admission::identify,
         ))
         .layer(axum::extract::DefaultBodyLimit::max(body_limit))
         // Innermost first: the time limit, a panic net, problems for every error, metrics,

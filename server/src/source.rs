@@ -24,6 +24,13 @@ pub trait TableSource: Send + Sync + 'static {
         prepared: &CostedKey,
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<Table, ComputeError>;
+
+    /// The computation's estimated peak memory, bytes, above what the process held before it
+    /// started: the memory admission (`pools.rs`) goes by it. The default knows nothing: 0.
+    fn peak_bytes(&self, prepared: &CostedKey) -> f64 {
+        let _ = prepared;
+        0.0
+    }
 }
 
 /// A table key checked by a source: what to compute, its id, and what it will cost.

@@ -8,13 +8,14 @@ use std::sync::Arc;
 
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, PathRejection};
-use axum::extract::{Path, State};
+use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use glory_format::TableId;
 use serde_json::json;
 
 use crate::AppState;
+use crate::admission::Caller;
 use crate::cache::CachedTable;
 use crate::jobs::{Failure, Flight};
 use crate::problem::{Problem, kinds};
@@ -28,6 +29,7 @@ pub const IMMUTABLE: &str = "public, max-age=31536000, immutable";
 /// `POST /v1/luts`.
 pub async fn create(
     State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
@@ -68,7 +70,8 @@ pub async fn create(
         Ok(p) => p,
         Err(e) => return Problem::field(&e).instance("/v1/luts").into_response(),
     };
-    match obtain(&state, prepared, "/v1/luts").await {
+    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
+    match obtain(&state, &caller, prepared, "/v1/luts").await {
         TableState::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false),
         TableState::Computing(flight) => await_or_accept(&state, flight, json_view).await,
         TableState::Refused(p) => p.into_response(),
@@ -87,9 +90,15 @@ pub(crate) enum TableState {
 }
 
 /// The table `prepared` names: 1. the memory tier, 2. a computation already running, 3. the
-/// store, then 4. the cost check before any work and 5. one computation on the bounded pool,
-/// shared by every identical request.
-pub(crate) async fn obtain(state: &AppState, prepared: CostedKey, instance: &str) -> TableState {
+/// store, then 4. the cost check before any work, 5. the admission policy (`caller`'s token and
+/// budget, the memory budget: admission.rs) and 6. one computation on the bounded pool, shared by
+/// every identical request.
+pub(crate) async fn obtain(
+    state: &AppState,
+    caller: &Caller,
+    prepared: CostedKey,
+    instance: &str,
+) -> TableState {
     let id = prepared.id.clone();
     if let Some(entry) = state.cache().get(&id) {
         state.metrics().hit("memory");
@@ -110,10 +119,34 @@ pub(crate) async fn obtain(state: &AppState, prepared: CostedKey, instance: &str
         state.metrics().refuse("over_budget");
         return TableState::Refused(p.instance(instance));
     }
+    let peak = state.source().peak_bytes(&prepared);
+    let charge = match state
+        .admission()
+        .admit(state.config(), caller, &prepared, peak)
+    {
+        Ok(c) => c,
+        Err(p) => {
+            state.metrics().refuse(match p.status {
+                401 => "unauthorized",
+                429 => "client_budget",
+                _ => "over_budget",
+            });
+            return TableState::Refused(p.instance(instance));
+        }
+    };
     match state.jobs().join_or_start(state, prepared) {
-        Ok(Ok(flight)) => TableState::Computing(flight),
-        Ok(Err(entry)) => TableState::Ready(entry),
+        Ok(Ok(flight)) => {
+            if !flight.started_here {
+                state.admission().refund(charge);
+            }
+            TableState::Computing(flight)
+        }
+        Ok(Err(entry)) => {
+            state.admission().refund(charge);
+            TableState::Ready(entry)
+        }
         Err(full) => {
+            state.admission().refund(charge);
             state.metrics().refuse("pool_full");
             TableState::Refused(
                 Problem::new(

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use axum::body::Body;
 use axum::extract::rejection::QueryRejection;
-use axum::extract::{Query, RawQuery, State};
+use axum::extract::{Extension, Query, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -28,6 +28,7 @@ use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use crate::AppState;
+use crate::admission::Caller;
 use crate::cache::{CachedPicture, CachedTable};
 use crate::problem::{PROBLEM_JSON, Problem, kinds};
 use crate::routes::luts::{self, IMMUTABLE, TableState};
@@ -47,6 +48,7 @@ const MAX_RETRY_AFTER_S: u64 = 30;
 /// `GET /v1/render.png` (and `HEAD`).
 pub async fn get(
     State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
     headers: HeaderMap,
     query: Result<Query<PictureSpec>, QueryRejection>,
     RawQuery(raw): RawQuery,
@@ -100,9 +102,10 @@ pub async fn get(
         return png_response(p.png.clone(), &etag);
     }
 
+    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
     let mut entries = Vec::new();
     for p in prepared {
-        let entry = match luts::obtain(&state, p, PATH).await {
+        let entry = match luts::obtain(&state, &caller, p, PATH).await {
             TableState::Ready(entry) => entry,
             TableState::Refused(p) => return refuse(p),
             TableState::Computing(flight) => {
@@ -148,9 +151,11 @@ async fn render(
     // The semaphore is never closed.
     let _permit = state.render_permits().acquire_owned().await;
     let started = Instant::now();
+    // The renderer's parallel loops run in the render pool (pools.rs), never beside a build.
+    let pool = state.pools().render();
     let result = tokio::task::spawn_blocking(move || {
         let second = entries.get(1).map(|e| &e.table);
-        picture::render_png_with(&plan, &entries[0].table, second, &|_| {})
+        pool.install(|| picture::render_png_with(&plan, &entries[0].table, second, &|_| {}))
     })
     .await;
     let seconds = started.elapsed().as_secs_f64();

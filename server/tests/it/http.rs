@@ -367,6 +367,8 @@ async fn a_full_pool_is_503_with_retry_after() {
         c.workers = 1;
         c.max_queue = 0;
         c.inline_seconds = 0.1;
+        // No places kept for small tables (small_body is one).
+        c.reserved_workers = 0;
     })
     .await;
     assert_eq!(s.post(&large_body(), None).await.status(), 202);

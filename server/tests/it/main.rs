@@ -1,6 +1,7 @@
 //! The service's integration tests over real HTTP on loopback: one test binary, one module per
 //! subject, with the shared harness in [`support`].
 
+mod admission;
 mod connections;
 mod deploy_auth;
 mod deploy_local;
