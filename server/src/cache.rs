@@ -78,10 +78,16 @@ impl Entry {
     }
 }
 
+/// Normalised picture queries remembered with their picture's key (about 200 bytes each: a
+/// few megabytes at most, outside the byte budget).
+pub const MAX_QUERIES: usize = 16_384;
+
 /// A byte-bounded LRU of tables and pictures.
 pub struct MemoryCache {
     budget: usize,
     inner: Mutex<Inner>,
+    /// Normalised `GET /v1/render.png` queries → the key of their picture.
+    queries: Mutex<LruCache<String, String>>,
 }
 
 struct Inner {
@@ -98,6 +104,9 @@ impl MemoryCache {
                 lru: LruCache::unbounded(),
                 used: 0,
             }),
+            queries: Mutex::new(LruCache::new(
+                std::num::NonZeroUsize::new(MAX_QUERIES).expect("not zero"),
+            )),
         }
     }
 
@@ -132,6 +141,24 @@ impl MemoryCache {
             Some(Entry::Picture(p)) => Some(p.clone()),
             _ => None,
         }
+    }
+
+    /// The picture key a normalised picture query was last planned to.
+    pub fn picture_key_of(&self, query: &str) -> Option<String> {
+        self.queries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(query)
+            .cloned()
+    }
+
+    /// Remembers that the normalised picture query `query` plans to the picture `key` (the
+    /// table ids and the renderer's version in the key do not change while the process runs).
+    pub fn remember_query(&self, query: String, key: String) {
+        self.queries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .put(query, key);
     }
 
     /// Keeps a picture, as [`MemoryCache::insert`] keeps a table.

@@ -18,8 +18,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::body::Body;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Extension, Query, RawQuery, State};
+use axum::extract::{Extension, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -50,17 +49,34 @@ pub async fn get(
     State(state): State<AppState>,
     caller: Option<Extension<Caller>>,
     headers: HeaderMap,
-    query: Result<Query<PictureSpec>, QueryRejection>,
     RawQuery(raw): RawQuery,
 ) -> Response {
     let m = state.metrics().clone();
+    let raw = raw.unwrap_or_default();
+    // A query seen before (its parameters in any order) is served before any planning: the
+    // normalised query names the picture's key, and the key its bytes.
+    let normalised = normalised_query(&raw);
+    if let Some(key) = normalised
+        .as_deref()
+        .and_then(|q| state.cache().picture_key_of(q))
+    {
+        let etag = format!("\"{key}\"");
+        if luts::if_none_match(&headers, &etag) {
+            m.render_outcome("not_modified");
+            return not_modified(&etag);
+        }
+        if let Some(p) = state.cache().get_picture(&key) {
+            m.render_outcome("cached");
+            return png_response(p.png.clone(), &etag);
+        }
+    }
     let refuse = |p: Problem| {
         m.render_outcome("refused");
         p.instance(PATH).into_response()
     };
-    let spec = match query {
-        Ok(Query(spec)) => spec,
-        Err(rejection) => return refuse(query_problem(&rejection, raw.as_deref())),
+    let spec = match serde_urlencoded::from_str::<PictureSpec>(&raw) {
+        Ok(spec) => spec,
+        Err(e) => return refuse(query_problem(&e, &raw)),
     };
     let plan = match picture::plan(&spec) {
         Ok(p) => p,
@@ -89,13 +105,14 @@ pub async fn get(
     let ids: Vec<&str> = prepared.iter().map(|p| p.id.as_str()).collect();
     let key = picture_key(&ids.join("+"), &plan.canonical_query());
     let etag = format!("\"{key}\"");
+    if let Some(q) = normalised {
+        state.cache().remember_query(q, key.clone());
+    }
 
     // Equal keys mean equal bytes: a matching tag needs no rendering.
     if luts::if_none_match(&headers, &etag) {
         m.render_outcome("not_modified");
-        let mut resp = StatusCode::NOT_MODIFIED.into_response();
-        set_picture_headers(resp.headers_mut(), &etag);
-        return resp;
+        return not_modified(&etag);
     }
     if let Some(p) = state.cache().get_picture(&key) {
         m.render_outcome("cached");
@@ -196,9 +213,28 @@ pub fn picture_key(table_id: &str, canonical_query: &str) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The query's parameters sorted by name and encoded again: equal for every order of the same
+/// parameters. `None` when a parameter is given twice or the string does not parse (such a
+/// query is refused on the way through planning).
+pub fn normalised_query(raw: &str) -> Option<String> {
+    let mut pairs: Vec<(String, String)> = serde_urlencoded::from_str(raw).ok()?;
+    pairs.sort();
+    if pairs.windows(2).any(|w| w[0].0 == w[1].0) {
+        return None;
+    }
+    serde_urlencoded::to_string(&pairs).ok()
+}
+
+fn not_modified(etag: &str) -> Response {
+    let mut resp = StatusCode::NOT_MODIFIED.into_response();
+    set_picture_headers(resp.headers_mut(), etag);
+    resp
+}
+
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
 /// each one alone, and names it.
-fn query_problem(rejection: &QueryRejection, raw: Option<&str>) -> Problem {
+fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
+    let raw = Some(raw);
     let bad = |pointer: String, detail: String, allowed: Option<String>| {
         let mut p = Problem::new(
             StatusCode::BAD_REQUEST,
@@ -242,7 +278,11 @@ fn query_problem(rejection: &QueryRejection, raw: Option<&str>) -> Problem {
             return bad(format!("/{k}"), format!("{k}: {msg}"), allowed);
         }
     }
-    bad(String::new(), rejection.body_text(), None)
+    bad(
+        String::new(),
+        format!("Failed to deserialize query string: {error}"),
+        None,
+    )
 }
 
 fn over_pixel_budget(w: usize, h: usize, limit: usize) -> Problem {

@@ -85,3 +85,74 @@ async fn a_heavy_job_leaves_pictures_and_small_tables_prompt() {
     assert_eq!(s.metric("glory_tables_computed_total").await, 2.0);
     s.stop().await; // waits for the heavy job
 }
+
+/// The synthetic source, counting the tables it prepares.
+struct CountingSource(SyntheticSource, std::sync::atomic::AtomicUsize);
+
+impl TableSource for CountingSource {
+    fn prepare(&self, spec: &TableSpec) -> Result<CostedKey, FieldError> {
+        self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.0.prepare(spec)
+    }
+
+    fn compute(
+        &self,
+        prepared: &CostedKey,
+        progress: &(dyn Fn(f64) + Sync),
+    ) -> Result<Table, ComputeError> {
+        self.0.compute(prepared, progress)
+    }
+}
+
+/// A cached picture asked for again, its parameters in another order, is served before any
+/// planning: no table is prepared for it, and the bytes and `ETag` are the first answer's.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_repeated_picture_query_is_served_without_planning() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = Arc::new(CountingSource(
+        SyntheticSource::new(1e-12),
+        Default::default(),
+    ));
+    let s = TestServer::start_with_source(dir.path(), source.clone(), |_| {}).await;
+    let get = |q: &str| s.client.get(s.url(&format!("/v1/render.png?{q}"))).send();
+    let r = get("width=32&height=24&fov_deg=20&sun_elevation_deg=12")
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let etag = r.headers()["etag"].clone();
+    let first = r.bytes().await.unwrap();
+    let prepared = source.1.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(prepared >= 1);
+    for q in [
+        "sun_elevation_deg=12&fov_deg=20&height=24&width=32",
+        "height=24&width=32&sun_elevation_deg=12&fov_deg=20",
+    ] {
+        let r = get(q).await.unwrap();
+        assert_eq!(r.status(), 200);
+        assert_eq!(r.headers()["etag"], etag);
+        assert_eq!(r.bytes().await.unwrap(), first);
+        let r = s
+            .client
+            .get(s.url(&format!("/v1/render.png?{q}")))
+            .header("if-none-match", etag.clone())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 304);
+    }
+    assert_eq!(
+        source.1.load(std::sync::atomic::Ordering::Relaxed),
+        prepared,
+        "the repeats prepared no table"
+    );
+    // Another spelling of the same value is planned, and finds the same picture.
+    let r = get("width=32&height=24&fov_deg=20.0&sun_elevation_deg=12")
+        .await
+        .unwrap();
+    assert_eq!(r.headers()["etag"], etag);
+    assert!(source.1.load(std::sync::atomic::Ordering::Relaxed) > prepared);
+    // A parameter given twice is still refused, naming it.
+    let p = crate::support::problem(get("width=32&width=33").await.unwrap(), 400).await;
+    assert_eq!(p["pointer"], "/width");
+    s.stop().await;
+}
