@@ -23,8 +23,9 @@ WRK=${WRK:-wrk}
 cd "$ROOT"
 cargo build --release --bin glory-server
 cargo build --release --manifest-path bench/load/Cargo.toml
-SERVER=$ROOT/target/release/glory-server
-LOAD=$ROOT/bench/load/target/release/glory-load
+TARGET=${CARGO_TARGET_DIR:-}
+SERVER=${TARGET:-$ROOT/target}/release/glory-server
+LOAD=${TARGET:-$ROOT/bench/load/target}/release/glory-load
 
 TMP=$(mktemp -d)
 chmod 755 "$TMP"

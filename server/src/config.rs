@@ -135,6 +135,12 @@ pub struct Config {
     #[arg(long, env = "GLORY_COMPUTE_MEMORY_BUDGET_BYTES")]
     pub compute_memory_budget_bytes: Option<u64>,
 
+    /// Origins whose browser clients may call this service (CORS): `*` for any, or a
+    /// comma-separated list such as `https://a.example,https://b.example`. Unset: no CORS
+    /// headers are sent, and browsers keep pages of other origins out.
+    #[arg(long, env = "GLORY_CORS_ORIGINS")]
+    pub cors_origins: Option<String>,
+
     /// Log format.
     #[arg(long, env = "GLORY_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,

@@ -220,7 +220,7 @@ pub fn app(state: AppState) -> Router {
     let x_request_id = HeaderName::from_static("x-request-id");
     let timeout = state.config().request_timeout();
     let body_limit = state.config().body_limit_bytes;
-    routes::router(state.clone())
+    let router = routes::router(state.clone())
         // Who is asking (the admission policy's caller), and the bearer token of the methods
         // that are not GET, HEAD or OPTIONS (before any body is read).
         .layer(axum::middleware::from_fn_with_state(
@@ -241,6 +241,9 @@ pub fn app(state: AppState) -> Router {
             state.clone(),
             metrics::track,
         ))
+        // gzip or zstd for the JSON views, the metrics and the documents, as `Accept-Encoding`
+        // asks; not for tables (zstd inside already) nor pictures (PNG).
+        .layer(compression())
         .layer(PropagateRequestIdLayer::new(x_request_id.clone()))
         .layer(
             TraceLayer::new_for_http()
@@ -254,7 +257,79 @@ pub fn app(state: AppState) -> Router {
                 })
                 .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
         )
-        .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
+        .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid));
+    match cors(state.config()) {
+        Some(layer) => router.layer(layer),
+        None => router,
+    }
+}
+
+/// Compresses textual bodies of at least 256 bytes.
+fn compression() -> tower_http::compression::CompressionLayer<
+    impl tower_http::compression::predicate::Predicate + Clone,
+> {
+    use tower_http::compression::predicate::{Predicate, SizeAbove};
+    let textual = |_: axum::http::StatusCode,
+                   _: axum::http::Version,
+                   h: &axum::http::HeaderMap,
+                   _: &axum::http::Extensions| {
+        h.get(axum::http::header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|ct| {
+                ct.starts_with("application/json")
+                    || ct.starts_with("application/problem+json")
+                    || ct.starts_with("application/openmetrics-text")
+                    || ct.starts_with("application/yaml")
+                    || ct.starts_with("text/")
+            })
+    };
+    tower_http::compression::CompressionLayer::new()
+        .gzip(true)
+        .zstd(true)
+        .no_br()
+        .no_deflate()
+        .compress_when(SizeAbove::new(256).and(textual))
+}
+
+/// The CORS layer `--cors-origins` asks for, if any.
+fn cors(config: &Config) -> Option<tower_http::cors::CorsLayer> {
+    use axum::http::{HeaderValue, Method, header};
+    use tower_http::cors::{AllowOrigin, CorsLayer};
+    let origins = config.cors_origins.as_deref()?.trim();
+    if origins.is_empty() {
+        return None;
+    }
+    let allow = if origins == "*" {
+        AllowOrigin::any()
+    } else {
+        AllowOrigin::list(
+            origins
+                .split(',')
+                .filter_map(|o| HeaderValue::from_str(o.trim()).ok()),
+        )
+    };
+    Some(
+        CorsLayer::new()
+            .allow_origin(allow)
+            .allow_methods([Method::GET, Method::HEAD, Method::POST, Method::OPTIONS])
+            .allow_headers([
+                header::AUTHORIZATION,
+                header::CONTENT_TYPE,
+                header::ACCEPT,
+                header::IF_NONE_MATCH,
+                header::RANGE,
+            ])
+            .expose_headers([
+                header::ETAG,
+                header::LOCATION,
+                header::RETRY_AFTER,
+                header::CONTENT_RANGE,
+                header::ACCEPT_RANGES,
+                HeaderName::from_static(routes::luts::GLORY_STORED),
+                HeaderName::from_static("x-request-id"),
+            ])
+            .max_age(std::time::Duration::from_secs(3600)),
+    )
 }
 
 /// Serves `state` on `listener` until `shutdown` resolves, then waits up to the configured grace

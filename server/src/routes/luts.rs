@@ -33,6 +33,9 @@ pub async fn create(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    if !acceptable(&headers) {
+        return not_acceptable("/v1/luts");
+    }
     let json_view = wants_json(&headers);
     let body = match body {
         Ok(b) => b,
@@ -274,6 +277,9 @@ pub async fn get(
                 .into_response();
         }
     };
+    if !acceptable(&headers) {
+        return not_acceptable(&format!("/v1/luts/{id}"));
+    }
     let json_view = wants_json(&headers);
     let etag = etag(&id, json_view);
     // The entry is looked up (and, from the store, decoded and checked) even for a matching
@@ -284,6 +290,9 @@ pub async fn get(
             let mut resp = StatusCode::NOT_MODIFIED.into_response();
             set_table_headers(resp.headers_mut(), &entry, &etag, true);
             resp
+        }
+        Ok(Some(entry)) if !json_view && headers.contains_key(header::RANGE) => {
+            range_response(&entry, &headers, &etag)
         }
         Ok(Some(entry)) => table_response(&entry, json_view, StatusCode::OK, true),
         Ok(None) => Problem::not_found(format!("no table {id} is stored"))
@@ -314,6 +323,120 @@ pub(crate) fn if_none_match(headers: &HeaderMap, etag: &str) -> bool {
         .flat_map(|v| v.split(','))
         .map(str::trim)
         .any(|t| t == "*" || t.strip_prefix("W/").unwrap_or(t) == etag)
+}
+
+/// True when `Accept` is absent or names, with a quality above 0, a representation a table
+/// route can send: the table file, its JSON view, or a wildcard over either.
+pub fn acceptable(headers: &HeaderMap) -> bool {
+    let mut any = false;
+    for v in headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+    {
+        for range in v.split(',') {
+            let mut parts = range.split(';');
+            let mt = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+            if mt.is_empty() {
+                continue;
+            }
+            any = true;
+            let q = parts
+                .filter_map(|p| p.trim().strip_prefix("q="))
+                .filter_map(|q| q.trim().parse::<f64>().ok())
+                .find(|q| q.is_finite())
+                .unwrap_or(1.0);
+            let known = matches!(
+                mt.as_str(),
+                "application/json" | LUT_MEDIA_TYPE | "application/*" | "*/*"
+            );
+            if known && q > 0.0 {
+                return true;
+            }
+        }
+    }
+    !any
+}
+
+/// 406 for an `Accept` that names nothing a table route can send.
+pub(crate) fn not_acceptable(instance: &str) -> Response {
+    let mut p = Problem::new(
+        StatusCode::NOT_ACCEPTABLE,
+        "urn:glory:problem:not-acceptable",
+        "No representation the request accepts",
+    )
+    .detail(format!(
+        "a table is sent as {LUT_MEDIA_TYPE} (the file) or application/json (its inspect view);          the Accept header names neither"
+    ))
+    .pointer("")
+    .instance(instance);
+    p.allowed = Some(format!("{LUT_MEDIA_TYPE}, application/json"));
+    p.into_response()
+}
+
+/// One byte range of the table file (`Range: bytes=A-B`, `A-` or `-N`, RFC 9110 §14): 206 with
+/// `Content-Range`; a range past the end is 416 with `Content-Range: bytes */LEN`. Several ranges,
+/// another unit, or an `If-Range` that is not the table's tag give the whole file (200), as the
+/// RFC allows.
+fn range_response(entry: &Arc<CachedTable>, headers: &HeaderMap, etag: &str) -> Response {
+    let whole = || table_response(entry, false, StatusCode::OK, true);
+    if let Some(v) = headers.get(header::IF_RANGE) {
+        if v.to_str().ok().map(str::trim) != Some(etag) {
+            return whole();
+        }
+    }
+    let len = entry.bytes.len() as u64;
+    let Some(spec) = headers
+        .get(header::RANGE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().strip_prefix("bytes="))
+    else {
+        return whole();
+    };
+    if spec.contains(',') {
+        return whole();
+    }
+    let Some((a, b)) = spec.trim().split_once('-') else {
+        return whole();
+    };
+    let (a, b) = (a.trim(), b.trim());
+    let range = match (a.parse::<u64>(), b.parse::<u64>()) {
+        (Ok(start), Ok(end)) if start <= end => Some((start, end.min(len.saturating_sub(1)))),
+        (Ok(start), Err(_)) if b.is_empty() => Some((start, len.saturating_sub(1))),
+        (Err(_), Ok(n)) if a.is_empty() && n > 0 => {
+            Some((len.saturating_sub(n), len.saturating_sub(1)))
+        }
+        (Err(_), Ok(0)) if a.is_empty() => None,
+        _ => return whole(),
+    };
+    let Some((start, end)) = range.filter(|&(s, e)| s < len && s <= e) else {
+        let mut p = Problem::new(
+            StatusCode::RANGE_NOT_SATISFIABLE,
+            "urn:glory:problem:range-not-satisfiable",
+            "The range is outside the table file",
+        )
+        .detail(format!("the table file is {len} bytes long"))
+        .pointer("");
+        p.limit = Some(len as f64);
+        p.unit = Some("bytes".into());
+        let mut resp = p.into_response();
+        if let Ok(v) = HeaderValue::from_str(&format!("bytes */{len}")) {
+            resp.headers_mut().insert(header::CONTENT_RANGE, v);
+        }
+        return resp;
+    };
+    let mut resp = Response::new(Body::from(entry.bytes.slice(start as usize..=end as usize)));
+    *resp.status_mut() = StatusCode::PARTIAL_CONTENT;
+    let h = resp.headers_mut();
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static(LUT_MEDIA_TYPE),
+    );
+    if let Ok(v) = HeaderValue::from_str(&format!("bytes {start}-{end}/{len}")) {
+        h.insert(header::CONTENT_RANGE, v);
+    }
+    set_table_headers(h, entry, etag, true);
+    resp
 }
 
 /// True when `Accept` gives `application/json` a higher quality than the table's media type.
@@ -385,6 +508,9 @@ fn table_response(
     *resp.status_mut() = status;
     let h = resp.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
+    if !json_view {
+        h.insert(header::ACCEPT_RANGES, HeaderValue::from_static("bytes"));
+    }
     set_table_headers(h, entry, &etag(&entry.id, json_view), immutable);
     resp
 }
@@ -419,6 +545,16 @@ mod tests {
         )));
         assert!(!wants_json(&accept("application/json;q=0")));
         assert!(!wants_json(&accept("text/html")));
+    }
+
+    #[test]
+    fn acceptable_representations() {
+        assert!(acceptable(&HeaderMap::new()));
+        assert!(acceptable(&accept("*/*")));
+        assert!(acceptable(&accept("text/html, application/*;q=0.1")));
+        assert!(acceptable(&accept("application/json")));
+        assert!(!acceptable(&accept("text/html")));
+        assert!(!acceptable(&accept("image/png, application/json;q=0")));
     }
 
     #[test]

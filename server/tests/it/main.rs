@@ -6,6 +6,7 @@ mod connections;
 mod deploy_auth;
 mod deploy_local;
 mod http;
+mod http_extras;
 mod isolation;
 mod openapi;
 mod page_chromium;
