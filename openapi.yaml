@@ -41,7 +41,13 @@ paths:
 
         When the server is configured with a token (`--auth-token`, `GLORY_AUTH_TOKEN`), this
         operation needs `Authorization: Bearer <token>`: without it, or with another token, 401
-        (a problem, with `WWW-Authenticate: Bearer realm="glory"`). Every GET stays public.
+        (a problem, with `WWW-Authenticate: Bearer realm="glory"`). Every GET of what exists
+        stays public. Token or not, a computation this request would start is charged to the
+        client's budget of estimated compute-seconds per window (by address; the token's holders
+        share one): past it, 429 with `Retry-After` and a problem of type
+        `urn:glory:problem:rate-limited` with `estimate`, `limit` and `unit: seconds`. A table
+        whose estimated peak memory is over the server's compute memory budget is 422
+        (`unit: bytes`). An `Accept` that names neither representation (nor a wildcard) is 406.
       requestBody:
         required: true
         content:
@@ -93,12 +99,16 @@ paths:
           $ref: '#/components/responses/Problem'
         '401':
           $ref: '#/components/responses/Problem'
+        '406':
+          $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
         '413':
           $ref: '#/components/responses/Problem'
         '422':
           $ref: '#/components/responses/Problem'
+        '429':
+          $ref: '#/components/responses/Unavailable'
         '414':
           $ref: '#/components/responses/Problem'
         '431':
@@ -115,13 +125,32 @@ paths:
         The table file by default, the inspect view when `Accept` prefers `application/json`.
         Tables never change: `ETag` is the id and the response may be cached for a year.
         `If-None-Match` answers 304 only for a table that is held and verified: a stored entry
-        that fails its checks is removed, and the answer is 404.
+        that fails its checks is removed, and the answer is 404. The file honours one byte range
+        (`Range: bytes=A-B`, `A-` or `-N`: 206 with `Content-Range`; 416 past the end); several
+        ranges, or an `If-Range` that is not the table's tag, give the whole file. An `Accept`
+        that names neither representation (nor a wildcard) is 406.
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
+        - name: Range
+          in: header
+          required: false
+          description: One byte range of the table file, e.g. `bytes=0-1023`.
+          schema:
+            type: string
+        - name: If-Range
+          in: header
+          required: false
+          description: The table's `ETag`; another tag makes a `Range` request answer the whole file.
+          schema:
+            type: string
       responses:
         '200':
           description: The table.
           headers:
+            Accept-Ranges:
+              description: '`bytes` for the table file.'
+              schema:
+                type: string
             ETag:
               description: The table's id, quoted (`"<id>.json"` for the JSON view).
               schema:
@@ -140,13 +169,29 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LutView'
+        '206':
+          description: One byte range of the table file.
+          headers:
+            Content-Range:
+              description: '`bytes A-B/LENGTH`'
+              schema:
+                type: string
+          content:
+            application/vnd.glory.lut:
+              schema:
+                type: string
+                format: binary
         '304':
           description: The client's copy is current.
         '404':
           $ref: '#/components/responses/Problem'
+        '406':
+          $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
         '414':
+          $ref: '#/components/responses/Problem'
+        '416':
           $ref: '#/components/responses/Problem'
         '431':
           $ref: '#/components/responses/Problem'
@@ -171,6 +216,8 @@ paths:
           description: The client's copy is current.
         '404':
           description: No table has this id.
+        '406':
+          description: The `Accept` header names neither the table file nor its JSON view.
         '408':
           description: The request took longer than the configured timeout.
         '414':
@@ -223,7 +270,15 @@ paths:
         A rendered picture is kept in memory. `ETag` is the SHA-256 of the renderer's version,
         the table's id and the canonical form of the parameters, so equal pictures share a tag
         however the query is written, the response is immutable, and `If-None-Match` answers
-        304.
+        304. A query asked before (its parameters in any order) is answered from memory without
+        planning.
+
+        A picture whose table is not cached starts a computation, under the same policy as
+        `POST /v1/luts`: with a token configured, a request without it may start only what the
+        server's anonymous mode allows (by default computations estimated at most two seconds;
+        or none), else 401 with `estimate` and `limit` in seconds; cached pictures are public.
+        Every client's computations are charged to its budget of estimated compute-seconds: 429
+        with `Retry-After` past it.
       parameters:
         - name: preset
           in: query
@@ -350,10 +405,14 @@ paths:
           description: The client's copy is current.
         '400':
           $ref: '#/components/responses/Problem'
+        '401':
+          $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
         '422':
           $ref: '#/components/responses/Problem'
+        '429':
+          $ref: '#/components/responses/Unavailable'
         '414':
           $ref: '#/components/responses/Problem'
         '431':

@@ -63,6 +63,13 @@ pub(crate) async fn serve(
         .header_read_timeout(header_read_timeout)
         .max_buf_size(MAX_HEAD_BYTES)
         .max_headers(MAX_HEADERS);
+    // HTTP/2 (h2c with prior knowledge) has no header-read timeout in hyper: a peer that stops
+    // answering pings within the same time is dropped instead.
+    builder
+        .http2()
+        .timer(TokioTimer::new())
+        .keep_alive_interval(header_read_timeout)
+        .keep_alive_timeout(header_read_timeout);
     let builder = Arc::new(builder);
     // `stop` tells connections to shut down gracefully; `open` has one receiver per connection,
     // so that its sender's `closed()` resolves when the last one is gone.
