@@ -47,6 +47,8 @@ pub struct CachedPicture {
     pub key: String,
     /// The PNG file.
     pub png: Bytes,
+    /// The ids of the picture's tables, `id` or `id+id` (the `Glory-Tables` header).
+    pub tables: String,
 }
 
 impl CachedPicture {
@@ -78,10 +80,16 @@ impl Entry {
     }
 }
 
+/// Normalised picture queries remembered with their picture's key (about 200 bytes each: a
+/// few megabytes at most, outside the byte budget).
+pub const MAX_QUERIES: usize = 16_384;
+
 /// A byte-bounded LRU of tables and pictures.
 pub struct MemoryCache {
     budget: usize,
     inner: Mutex<Inner>,
+    /// Normalised `GET /v1/render.png` queries → the key of their picture.
+    queries: Mutex<LruCache<String, String>>,
 }
 
 struct Inner {
@@ -98,6 +106,9 @@ impl MemoryCache {
                 lru: LruCache::unbounded(),
                 used: 0,
             }),
+            queries: Mutex::new(LruCache::new(
+                std::num::NonZeroUsize::new(MAX_QUERIES).expect("not zero"),
+            )),
         }
     }
 
@@ -132,6 +143,24 @@ impl MemoryCache {
             Some(Entry::Picture(p)) => Some(p.clone()),
             _ => None,
         }
+    }
+
+    /// The picture key a normalised picture query was last planned to.
+    pub fn picture_key_of(&self, query: &str) -> Option<String> {
+        self.queries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(query)
+            .cloned()
+    }
+
+    /// Remembers that the normalised picture query `query` plans to the picture `key` (the
+    /// table ids and the renderer's version in the key do not change while the process runs).
+    pub fn remember_query(&self, query: String, key: String) {
+        self.queries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .put(query, key);
     }
 
     /// Keeps a picture, as [`MemoryCache::insert`] keeps a table.
@@ -231,6 +260,7 @@ mod tests {
             Arc::new(CachedPicture {
                 key: k.into(),
                 png: Bytes::from(vec![0u8; 1000]),
+                tables: String::new(),
             })
         };
         let budget = a.weight() + pic("p").weight();

@@ -18,8 +18,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::body::Body;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Query, RawQuery, State};
+use axum::extract::{Extension, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -28,6 +27,7 @@ use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use crate::AppState;
+use crate::admission::Caller;
 use crate::cache::{CachedPicture, CachedTable};
 use crate::problem::{PROBLEM_JSON, Problem, kinds};
 use crate::routes::luts::{self, IMMUTABLE, TableState};
@@ -47,18 +47,36 @@ const MAX_RETRY_AFTER_S: u64 = 30;
 /// `GET /v1/render.png` (and `HEAD`).
 pub async fn get(
     State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
     headers: HeaderMap,
-    query: Result<Query<PictureSpec>, QueryRejection>,
     RawQuery(raw): RawQuery,
 ) -> Response {
     let m = state.metrics().clone();
+    let raw = raw.unwrap_or_default();
+    // A query seen before (its parameters in any order) is served before any planning: the
+    // normalised query names the picture's key, and the key its bytes.
+    let normalised = normalised_query(&raw);
+    if let Some(key) = normalised
+        .as_deref()
+        .and_then(|q| state.cache().picture_key_of(q))
+    {
+        let etag = format!("\"{key}\"");
+        if luts::if_none_match(&headers, &etag) {
+            m.render_outcome("not_modified");
+            return not_modified(&etag, None);
+        }
+        if let Some(p) = state.cache().get_picture(&key) {
+            m.render_outcome("cached");
+            return png_response(p.png.clone(), &etag, &p.tables);
+        }
+    }
     let refuse = |p: Problem| {
         m.render_outcome("refused");
         p.instance(PATH).into_response()
     };
-    let spec = match query {
-        Ok(Query(spec)) => spec,
-        Err(rejection) => return refuse(query_problem(&rejection, raw.as_deref())),
+    let spec = match serde_urlencoded::from_str::<PictureSpec>(&raw) {
+        Ok(spec) => spec,
+        Err(e) => return refuse(query_problem(&e, &raw)),
     };
     let plan = match picture::plan(&spec) {
         Ok(p) => p,
@@ -88,22 +106,24 @@ pub async fn get(
     let tables = ids.join("+");
     let key = picture_key(&tables, &plan.canonical_query());
     let etag = format!("\"{key}\"");
+    if let Some(q) = normalised {
+        state.cache().remember_query(q, key.clone());
+    }
 
     // Equal keys mean equal bytes: a matching tag needs no rendering.
     if luts::if_none_match(&headers, &etag) {
         m.render_outcome("not_modified");
-        let mut resp = StatusCode::NOT_MODIFIED.into_response();
-        set_picture_headers(resp.headers_mut(), &etag, &tables);
-        return resp;
+        return not_modified(&etag, Some(&tables));
     }
     if let Some(p) = state.cache().get_picture(&key) {
         m.render_outcome("cached");
         return png_response(p.png.clone(), &etag, &tables);
     }
 
+    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
     let mut entries = Vec::new();
     for p in prepared {
-        let entry = match luts::obtain(&state, p, PATH).await {
+        let entry = match luts::obtain(&state, &caller, p, PATH).await {
             TableState::Ready(entry) => entry,
             TableState::Refused(p) => return refuse(p),
             TableState::Computing(flight) => {
@@ -129,6 +149,7 @@ pub async fn get(
             state.remember_picture(Arc::new(CachedPicture {
                 key,
                 png: png.clone(),
+                tables: tables.clone(),
             }));
             png_response(png, &etag, &tables)
         }
@@ -149,9 +170,11 @@ async fn render(
     // The semaphore is never closed.
     let _permit = state.render_permits().acquire_owned().await;
     let started = Instant::now();
+    // The renderer's parallel loops run in the render pool (pools.rs), never beside a build.
+    let pool = state.pools().render();
     let result = tokio::task::spawn_blocking(move || {
         let second = entries.get(1).map(|e| &e.table);
-        picture::render_png_with(&plan, &entries[0].table, second, &|_| {})
+        pool.install(|| picture::render_png_with(&plan, &entries[0].table, second, &|_| {}))
     })
     .await;
     let seconds = started.elapsed().as_secs_f64();
@@ -192,9 +215,30 @@ pub fn picture_key(table_id: &str, canonical_query: &str) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The query's parameters sorted by name and encoded again: equal for every order of the same
+/// parameters. `None` when a parameter is given twice or the string does not parse (such a
+/// query is refused on the way through planning).
+pub fn normalised_query(raw: &str) -> Option<String> {
+    let mut pairs: Vec<(String, String)> = serde_urlencoded::from_str(raw).ok()?;
+    pairs.sort();
+    if pairs.windows(2).any(|w| w[0].0 == w[1].0) {
+        return None;
+    }
+    serde_urlencoded::to_string(&pairs).ok()
+}
+
+/// 304 for a matching tag; `tables` when known (a repeated query answered before planning does not
+/// know them, and a 304 need not repeat them).
+fn not_modified(etag: &str, tables: Option<&str>) -> Response {
+    let mut resp = StatusCode::NOT_MODIFIED.into_response();
+    set_picture_headers(resp.headers_mut(), etag, tables.unwrap_or(""));
+    resp
+}
+
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
 /// each one alone, and names it.
-fn query_problem(rejection: &QueryRejection, raw: Option<&str>) -> Problem {
+fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
+    let raw = Some(raw);
     let bad = |pointer: String, detail: String, allowed: Option<String>| {
         let mut p = Problem::new(
             StatusCode::BAD_REQUEST,
@@ -238,7 +282,11 @@ fn query_problem(rejection: &QueryRejection, raw: Option<&str>) -> Problem {
             return bad(format!("/{k}"), format!("{k}: {msg}"), allowed);
         }
     }
-    bad(String::new(), rejection.body_text(), None)
+    bad(
+        String::new(),
+        format!("Failed to deserialize query string: {error}"),
+        None,
+    )
 }
 
 fn over_pixel_budget(w: usize, h: usize, limit: usize) -> Problem {
@@ -304,7 +352,9 @@ fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
     if let Ok(v) = HeaderValue::from_str(etag) {
         h.insert(header::ETAG, v);
     }
-    if let Ok(v) = HeaderValue::from_str(tables) {
+    if !tables.is_empty()
+        && let Ok(v) = HeaderValue::from_str(tables)
+    {
         h.insert(TABLES_HEADER, v);
     }
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));

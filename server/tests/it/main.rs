@@ -1,10 +1,13 @@
 //! The service's integration tests over real HTTP on loopback: one test binary, one module per
 //! subject, with the shared harness in [`support`].
 
+mod admission;
 mod connections;
 mod deploy_auth;
 mod deploy_local;
 mod http;
+mod http_extras;
+mod isolation;
 mod openapi;
 mod page_chromium;
 mod real_source;
