@@ -5,8 +5,9 @@
 //!
 //! Why our own: the one Rust crate that writes netCDF (`netcdf`) binds the C library (libnetcdf and
 //! HDF5), which every build of the command line would then need; the classic format is small and
-//! fixed, every netCDF reader reads it (libRadtran's `uvspec` through libnetcdf; netCDF4-python,
-//! h5netcdf-free scipy and xarray in the tests), and this module is some 150 lines.
+//! fixed, every netCDF reader reads it (libRadtran's `uvspec` through libnetcdf; netCDF4-python and
+//! xarray in the tests — h5netcdf reads only the HDF5-based netCDF-4, not this), and this module is
+//! some 200 lines.
 
 use crate::ExportError;
 
