@@ -99,6 +99,13 @@ enum LutCommand {
     Build(BuildArgs),
     /// Print what a .glorylut file holds: key, id, grids, cross-sections, P11.
     Inspect(InspectArgs),
+    /// Write tables in a format their users already read: legendre (moments and δ-M, JSON, for
+    /// DISORT), libradtran (netCDF water-cloud file for uvspec), mitsuba-xml / mitsuba-dict
+    /// (Mitsuba 3 tabphase media), exr (linear-sRGB phase-function texture), exr-atlas (rows over
+    /// r_eff). See docs/exports.md.
+    ///
+    /// Example: glory lut export cloud.glorylut --to legendre --streams 32 -o cloud.moments.json
+    Export(ExportArgs),
     /// Fetch a table by its id from the local cache or a glory server and write it as a .glorylut
     /// file.
     ///
@@ -241,6 +248,47 @@ struct RenderArgs {
 }
 
 #[derive(clap::Args, Debug)]
+struct ExportArgs {
+    /// The .glorylut file(s): one, or several for libradtran (an equidistant r_eff grid) and
+    /// exr-atlas (one row each, ordered by r_eff).
+    #[arg(required = true)]
+    files: Vec<std::path::PathBuf>,
+    /// legendre, libradtran, mitsuba-xml, mitsuba-dict, exr or exr-atlas.
+    #[arg(long)]
+    to: String,
+    /// Where to write it.
+    #[arg(long, short)]
+    out: std::path::PathBuf,
+    /// Streams of the discrete-ordinates solution (DISORT's NSTR, even): δ-M's f = χ_NSTR.
+    #[arg(long, default_value_t = 16)]
+    streams: usize,
+    /// A fixed number of Legendre moments instead of the count chosen from the table.
+    #[arg(long)]
+    moments: Option<usize>,
+    /// The moment count is where |(2l+1) χ_l| stays below this.
+    #[arg(long, default_value_t = 1e-5)]
+    moment_cutoff: f64,
+    /// Mitsuba: droplets per cm³ (σt = N ⟨C_ext⟩).
+    #[arg(long, default_value_t = 100.0)]
+    number_density_cm3: f64,
+    /// Mitsuba: metres per scene unit.
+    #[arg(long, default_value_t = 1.0)]
+    unit_m: f64,
+    /// Mitsuba: relative error allowed at the table's angles (1°–179°) of the tabulation in μ.
+    #[arg(long, default_value_t = 1e-2)]
+    phase_tolerance: f64,
+    /// Textures: the sun's spectrum, etr (ASTM G173) or blackbody:T (kelvin).
+    #[arg(long, default_value = "etr")]
+    sun: String,
+    /// Textures: the white the colours are relative to, sun (the default) or a spectrum as --sun.
+    #[arg(long, default_value = "sun")]
+    white: String,
+    /// Textures: uniform angles START:STOP:COUNT (default: the table's range at its finest step).
+    #[arg(long)]
+    angles_deg: Option<String>,
+}
+
+#[derive(clap::Args, Debug)]
 struct InspectArgs {
     /// The .glorylut file.
     file: std::path::PathBuf,
@@ -330,6 +378,7 @@ pub fn run(cli: Cli) -> Result<String, UsageError> {
         Command::Lut(LutCommand::Build(args)) => run_lut_build(args),
         Command::Lut(LutCommand::Inspect(args)) => run_lut_inspect(args),
         Command::Lut(LutCommand::Fetch(args)) => run_lut_fetch(args),
+        Command::Lut(LutCommand::Export(args)) => run_lut_export(args),
         Command::Render(args) => run_render(args),
         Command::Chart(c) => run_chart(c),
         Command::Plot(args) => run_plot(args),
@@ -554,6 +603,83 @@ fn progress_bar(estimated_core_seconds: f64, what: &str) -> indicatif::ProgressB
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
+}
+
+/// `--sun` / `--white`: etr or blackbody:T.
+fn spectrum_arg(flag: &str, s: &str) -> Result<glory_optics::solar::SolarSpectrum, UsageError> {
+    use glory_optics::solar::SolarSpectrum;
+    if s == "etr" {
+        return Ok(SolarSpectrum::AstmG173Etr);
+    }
+    if let Some(t) = s.strip_prefix("blackbody:") {
+        if let Ok(temperature_k) = t.parse::<f64>() {
+            if temperature_k.is_finite() && (1000.0..=100_000.0).contains(&temperature_k) {
+                return Ok(SolarSpectrum::Blackbody { temperature_k });
+            }
+        }
+    }
+    Err(UsageError(format!(
+        "{flag} {s:?}: allowed etr or blackbody:T with T in [1000, 100000] K"
+    )))
+}
+
+fn run_lut_export(a: ExportArgs) -> Result<String, UsageError> {
+    let mut tables = Vec::with_capacity(a.files.len());
+    for f in &a.files {
+        let bytes = std::fs::read(f).map_err(|e| UsageError(format!("{}: {e}", f.display())))?;
+        tables.push(
+            glory_format::decode(&bytes)
+                .map_err(|e| UsageError(format!("{}: {e}", f.display())))?,
+        );
+    }
+    let angles = match &a.angles_deg {
+        None => None,
+        Some(g) => {
+            let v = parse_grid("--angles-deg", g)?;
+            let uniform = v.len() >= 2
+                && v.windows(2)
+                    .all(|w| ((w[1] - w[0]) - (v[1] - v[0])).abs() < 1e-9 * (1.0 + w[1].abs()));
+            if !uniform {
+                return Err(UsageError(format!(
+                    "--angles-deg {g}: a texture needs uniform angles START:STOP:COUNT"
+                )));
+            }
+            Some((v[0], v[v.len() - 1], v.len()))
+        }
+    };
+    let settings = glory_export::Settings {
+        moments: glory_export::moments::Options {
+            streams: a.streams,
+            cutoff: a.moment_cutoff,
+            count: a.moments,
+        },
+        mitsuba: glory_export::mitsuba::Options {
+            number_density_cm3: a.number_density_cm3,
+            unit_m: a.unit_m,
+            tolerance: a.phase_tolerance,
+        },
+        texture: glory_export::texture::Options {
+            sun: spectrum_arg("--sun", &a.sun)?,
+            white: match a.white.as_str() {
+                "sun" => None,
+                w => Some(spectrum_arg("--white", w)?),
+            },
+            angles,
+        },
+    };
+    let refs: Vec<&glory_format::Table> = tables.iter().collect();
+    let bytes = glory_export::export(&a.to, &refs, &settings).map_err(|e| UsageError(e.0))?;
+    write_atomically(&a.out, |w| {
+        std::io::Write::write_all(w, &bytes).map_err(|e| e.to_string())
+    })?;
+    Ok(format!(
+        "{}  {}  ({} table{}, {} bytes)\n",
+        a.to,
+        a.out.display(),
+        tables.len(),
+        if tables.len() == 1 { "" } else { "s" },
+        bytes.len()
+    ))
 }
 
 fn run_lut_inspect(a: InspectArgs) -> Result<String, UsageError> {

@@ -149,3 +149,45 @@ pub fn resample(angles_deg: &[f64], p11: &[f64], at_deg: &[f64]) -> Result<Vec<f
     }
     Ok(out)
 }
+
+/// Everything an export may be asked, with the defaults of each format.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Settings {
+    pub moments: moments::Options,
+    pub mitsuba: mitsuba::Options,
+    pub texture: texture::Options,
+}
+
+/// `tables` in `format` (a name of [`FORMATS`]) as the bytes of one file. One table, except for
+/// `libradtran` and `exr-atlas`, which take one or more.
+pub fn export(
+    format: &str,
+    tables: &[&glory_format::Table],
+    s: &Settings,
+) -> Result<Vec<u8>, ExportError> {
+    let one = || match tables {
+        [t] => Ok(*t),
+        _ => Err(ExportError(format!(
+            "--to {format} takes one table, got {}; libradtran and exr-atlas take several",
+            tables.len()
+        ))),
+    };
+    match format {
+        "legendre" => moments::to_json(&moments::export(one()?, &s.moments)?),
+        "libradtran" => libradtran::export(tables, &s.moments),
+        "mitsuba-xml" => Ok(mitsuba::to_xml(&mitsuba::export(one()?, &s.mitsuba)?).into_bytes()),
+        "mitsuba-dict" => {
+            Ok(mitsuba::to_python(&mitsuba::export(one()?, &s.mitsuba)?).into_bytes())
+        }
+        "exr" => texture::to_exr(&texture::texture(one()?, &s.texture)?),
+        "exr-atlas" => texture::to_exr(&texture::atlas(tables, &s.texture)?),
+        other => Err(ExportError(format!(
+            "--to {other:?}: allowed {}",
+            FORMATS
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
+    }
+}

@@ -3,6 +3,7 @@
 
 mod cache_processes;
 mod chart;
+mod cli_export;
 mod cli_lut;
 mod cli_mie;
 mod cli_render;
