@@ -151,8 +151,24 @@ struct BuildArgs {
     /// modgamma:rc_um=R,alpha=A,gamma=G, lognormal:rg_um=R,sigma_g=S (or reff_um,veff), mono:r_um=R,
     /// preset:NAME (dust, smoke, black_carbon, sulfate, sea_salt, fog, cloud), or @FILE.json.
     /// Without rmin_um/rmax_um the tails are cut where they carry less than a tenth of the tolerance.
-    #[arg(long, allow_hyphen_values = true)]
-    distribution: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        required_unless_present = "family_reff_um"
+    )]
+    distribution: Option<String>,
+    /// A family of tables instead of one: gamma droplets over this r_eff range, MIN:MAX µm, on a
+    /// grid chosen so that interpolating linearly between neighbours stays within
+    /// --interpolation-tolerance; --out is then a folder for the members (ordinary tables, shared
+    /// with single requests through the cache) and family.json, the manifest.
+    #[arg(long, conflicts_with = "distribution")]
+    family_reff_um: Option<String>,
+    /// The family's v_eff values, A[,B…] (one r_eff grid each).
+    #[arg(long, default_value = "0.1", requires = "family_reff_um")]
+    family_veff: String,
+    /// The family's interpolation tolerance (relative, on P11, the efficiency, ssa and g).
+    #[arg(long, default_value_t = 1e-2, requires = "family_reff_um")]
+    interpolation_tolerance: f64,
     /// Vacuum wavelengths in nm: START:STOP:COUNT or A,B,C.
     #[arg(long)]
     wavelengths_nm: String,
@@ -523,7 +539,10 @@ fn run_lut_build(a: BuildArgs) -> Result<String, UsageError> {
         }
     };
     let spec = TableSpec {
-        distribution: distribution_arg(a.distribution)?,
+        distribution: match (a.distribution, &a.family_reff_um) {
+            (Some(d), _) => distribution_arg(d)?,
+            (None, _) => StrOr::Str(String::new()),
+        },
         wavelengths_nm: StrOr::Str(a.wavelengths_nm),
         angles_deg: StrOr::Str(a.angles_deg),
         index: StrOr::Str(a.index),
@@ -532,8 +551,104 @@ fn run_lut_build(a: BuildArgs) -> Result<String, UsageError> {
         tolerance: Some(a.tolerance),
         precision: Some(precision),
     };
+    if let Some(range) = &a.family_reff_um {
+        return run_lut_build_family(
+            range,
+            &a.family_veff,
+            a.interpolation_tolerance,
+            spec,
+            &a.tables,
+            &a.out,
+        );
+    }
     let got = build_table(&spec, &a.tables)?;
     write_table(&got, &a.out)
+}
+
+/// `glory lut build --family-reff-um MIN:MAX`: the members through the table source (cache, server
+/// or here), written to the folder `out` with the manifest `family.json`.
+fn run_lut_build_family(
+    range: &str,
+    veff: &str,
+    interpolation_tolerance: f64,
+    member: glory_request::TableSpec,
+    src: &TableSourceArgs,
+    out: &std::path::Path,
+) -> Result<String, UsageError> {
+    use glory_request::family::{FamilySpec, build_family, prepare_family};
+    let r: Vec<f64> = range
+        .split(':')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            UsageError(format!(
+                "--family-reff-um {range:?}: expected MIN:MAX in µm"
+            ))
+        })?;
+    let [lo, hi] = r[..] else {
+        return Err(UsageError(format!(
+            "--family-reff-um {range:?}: expected MIN:MAX in µm"
+        )));
+    };
+    let veff: Vec<f64> = veff
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| UsageError(format!("--family-veff {veff:?}: expected A[,B…]")))?;
+    let plan = prepare_family(&FamilySpec {
+        reff_um: (lo, hi),
+        veff,
+        interpolation_tolerance,
+        member,
+    })
+    .map_err(|mut e| {
+        // The family's fields are flags of their own here.
+        for (from, to) in [
+            ("/family/reff_um", "/family_reff_um"),
+            ("/family/veff", "/family_veff"),
+            (
+                "/family/interpolation_tolerance",
+                "/interpolation_tolerance",
+            ),
+        ] {
+            if e.pointer.starts_with(from) {
+                e.pointer = to.to_string();
+            }
+        }
+        flag_error(e)
+    })?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    let tables = src.tables()?;
+    let mut written = 0usize;
+    let (family, _members) = build_family(&plan, &mut |s| {
+        let got = get_table(&tables, s)?;
+        write_table(
+            &got,
+            &out.join(format!("{}.glorylut", got.table.id.as_str())),
+        )?;
+        written += 1;
+        Ok::<_, UsageError>(got.table)
+    })?;
+    let json = serde_json::to_vec_pretty(&family).map_err(|e| UsageError(e.to_string()))?;
+    write_atomically(&out.join("family.json"), |w| {
+        std::io::Write::write_all(w, &json).map_err(|e| e.to_string())
+    })?;
+    let mut o = format!(
+        "{}  {}  (family: {} members; estimated {:.1}–{:.1} core seconds)\n",
+        family.id,
+        out.join("family.json").display(),
+        written,
+        plan.estimate_core_seconds.0,
+        plan.estimate_core_seconds.1
+    );
+    for row in &family.rows {
+        o.push_str(&format!(
+            "  v_eff {}: r_eff {:?} µm, worst accepted midpoint error {:.2e}\n",
+            row.veff, row.reff_um, row.worst_accepted_error
+        ));
+    }
+    Ok(o)
 }
 
 /// `--distribution`: written out, or `@FILE.json`, a structured distribution (the key's JSON form)

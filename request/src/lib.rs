@@ -39,6 +39,7 @@
 
 pub mod body;
 pub mod distribution;
+pub mod family;
 pub mod field_error;
 pub mod number;
 pub mod table;
