@@ -99,6 +99,13 @@ enum LutCommand {
     Build(BuildArgs),
     /// Print what a .glorylut file holds: key, id, grids, cross-sections, P11.
     Inspect(InspectArgs),
+    /// Write tables in a format their users already read: legendre (moments and δ-M, JSON, for
+    /// DISORT), libradtran (netCDF water-cloud file for uvspec), mitsuba-xml / mitsuba-dict
+    /// (Mitsuba 3 tabphase media), exr (linear-sRGB phase-function texture), exr-atlas (rows over
+    /// r_eff). See docs/exports.md.
+    ///
+    /// Example: glory lut export cloud.glorylut --to legendre --streams 32 -o cloud.moments.json
+    Export(ExportArgs),
     /// Fetch a table by its id from the local cache or a glory server and write it as a .glorylut
     /// file.
     ///
@@ -144,8 +151,24 @@ struct BuildArgs {
     /// modgamma:rc_um=R,alpha=A,gamma=G, lognormal:rg_um=R,sigma_g=S (or reff_um,veff), mono:r_um=R,
     /// preset:NAME (dust, smoke, black_carbon, sulfate, sea_salt, fog, cloud), or @FILE.json.
     /// Without rmin_um/rmax_um the tails are cut where they carry less than a tenth of the tolerance.
-    #[arg(long, allow_hyphen_values = true)]
-    distribution: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        required_unless_present = "family_reff_um"
+    )]
+    distribution: Option<String>,
+    /// A family of tables instead of one: gamma droplets over this r_eff range, MIN:MAX µm, on a
+    /// grid chosen so that interpolating linearly between neighbours stays within
+    /// --interpolation-tolerance; --out is then a folder for the members (ordinary tables, shared
+    /// with single requests through the cache) and family.json, the manifest.
+    #[arg(long, conflicts_with = "distribution")]
+    family_reff_um: Option<String>,
+    /// The family's v_eff values, A[,B…] (one r_eff grid each).
+    #[arg(long, default_value = "0.1", requires = "family_reff_um")]
+    family_veff: String,
+    /// The family's interpolation tolerance (relative, on P11, the efficiency, ssa and g).
+    #[arg(long, default_value_t = 1e-2, requires = "family_reff_um")]
+    interpolation_tolerance: f64,
     /// Vacuum wavelengths in nm: START:STOP:COUNT or A,B,C.
     #[arg(long)]
     wavelengths_nm: String,
@@ -253,6 +276,47 @@ struct RenderArgs {
 }
 
 #[derive(clap::Args, Debug)]
+struct ExportArgs {
+    /// The .glorylut file(s): one, or several for libradtran (an equidistant r_eff grid) and
+    /// exr-atlas (one row each, ordered by r_eff).
+    #[arg(required = true)]
+    files: Vec<std::path::PathBuf>,
+    /// legendre, libradtran, mitsuba-xml, mitsuba-dict, exr or exr-atlas.
+    #[arg(long)]
+    to: String,
+    /// Where to write it.
+    #[arg(long, short)]
+    out: std::path::PathBuf,
+    /// Streams of the discrete-ordinates solution (DISORT's NSTR, even): δ-M's f = χ_NSTR.
+    #[arg(long, default_value_t = 16)]
+    streams: usize,
+    /// A fixed number of Legendre moments instead of the count chosen from the table.
+    #[arg(long)]
+    moments: Option<usize>,
+    /// The moment count is where |(2l+1) χ_l| stays below this.
+    #[arg(long, default_value_t = 1e-5)]
+    moment_cutoff: f64,
+    /// Mitsuba: droplets per cm³ (σt = N ⟨C_ext⟩).
+    #[arg(long, default_value_t = 100.0)]
+    number_density_cm3: f64,
+    /// Mitsuba: metres per scene unit.
+    #[arg(long, default_value_t = 1.0)]
+    unit_m: f64,
+    /// Mitsuba: relative error allowed at the table's angles (1°–179°) of the tabulation in μ.
+    #[arg(long, default_value_t = 1e-2)]
+    phase_tolerance: f64,
+    /// Textures: the sun's spectrum, etr (ASTM G173) or blackbody:T (kelvin).
+    #[arg(long, default_value = "etr")]
+    sun: String,
+    /// Textures: the white the colours are relative to, sun (the default) or a spectrum as --sun.
+    #[arg(long, default_value = "sun")]
+    white: String,
+    /// Textures: uniform angles START:STOP:COUNT (default: the table's range at its finest step).
+    #[arg(long)]
+    angles_deg: Option<String>,
+}
+
+#[derive(clap::Args, Debug)]
 struct InspectArgs {
     /// The .glorylut file.
     file: std::path::PathBuf,
@@ -342,6 +406,7 @@ pub fn run(cli: Cli) -> Result<String, UsageError> {
         Command::Lut(LutCommand::Build(args)) => run_lut_build(args),
         Command::Lut(LutCommand::Inspect(args)) => run_lut_inspect(args),
         Command::Lut(LutCommand::Fetch(args)) => run_lut_fetch(args),
+        Command::Lut(LutCommand::Export(args)) => run_lut_export(args),
         Command::Render(args) => run_render(args),
         Command::Chart(c) => run_chart(c),
         Command::Plot(args) => run_plot(args),
@@ -486,7 +551,10 @@ fn run_lut_build(a: BuildArgs) -> Result<String, UsageError> {
         }
     };
     let spec = TableSpec {
-        distribution: distribution_arg(a.distribution)?,
+        distribution: match (a.distribution, &a.family_reff_um) {
+            (Some(d), _) => distribution_arg(d)?,
+            (None, _) => StrOr::Str(String::new()),
+        },
         wavelengths_nm: StrOr::Str(a.wavelengths_nm),
         angles_deg: StrOr::Str(a.angles_deg),
         index: StrOr::Str(a.index),
@@ -495,8 +563,104 @@ fn run_lut_build(a: BuildArgs) -> Result<String, UsageError> {
         tolerance: Some(a.tolerance),
         precision: Some(precision),
     };
+    if let Some(range) = &a.family_reff_um {
+        return run_lut_build_family(
+            range,
+            &a.family_veff,
+            a.interpolation_tolerance,
+            spec,
+            &a.tables,
+            &a.out,
+        );
+    }
     let got = build_table(&spec, &a.tables)?;
     write_table(&got, &a.out)
+}
+
+/// `glory lut build --family-reff-um MIN:MAX`: the members through the table source (cache, server
+/// or here), written to the folder `out` with the manifest `family.json`.
+fn run_lut_build_family(
+    range: &str,
+    veff: &str,
+    interpolation_tolerance: f64,
+    member: glory_request::TableSpec,
+    src: &TableSourceArgs,
+    out: &std::path::Path,
+) -> Result<String, UsageError> {
+    use glory_request::family::{FamilySpec, build_family, prepare_family};
+    let r: Vec<f64> = range
+        .split(':')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            UsageError(format!(
+                "--family-reff-um {range:?}: expected MIN:MAX in µm"
+            ))
+        })?;
+    let [lo, hi] = r[..] else {
+        return Err(UsageError(format!(
+            "--family-reff-um {range:?}: expected MIN:MAX in µm"
+        )));
+    };
+    let veff: Vec<f64> = veff
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| UsageError(format!("--family-veff {veff:?}: expected A[,B…]")))?;
+    let plan = prepare_family(&FamilySpec {
+        reff_um: (lo, hi),
+        veff,
+        interpolation_tolerance,
+        member,
+    })
+    .map_err(|mut e| {
+        // The family's fields are flags of their own here.
+        for (from, to) in [
+            ("/family/reff_um", "/family_reff_um"),
+            ("/family/veff", "/family_veff"),
+            (
+                "/family/interpolation_tolerance",
+                "/interpolation_tolerance",
+            ),
+        ] {
+            if e.pointer.starts_with(from) {
+                e.pointer = to.to_string();
+            }
+        }
+        flag_error(e)
+    })?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    let tables = src.tables()?;
+    let mut written = 0usize;
+    let (family, _members) = build_family(&plan, &mut |s| {
+        let got = get_table(&tables, s)?;
+        write_table(
+            &got,
+            &out.join(format!("{}.glorylut", got.table.id.as_str())),
+        )?;
+        written += 1;
+        Ok::<_, UsageError>(got.table)
+    })?;
+    let json = serde_json::to_vec_pretty(&family).map_err(|e| UsageError(e.to_string()))?;
+    write_atomically(&out.join("family.json"), |w| {
+        std::io::Write::write_all(w, &json).map_err(|e| e.to_string())
+    })?;
+    let mut o = format!(
+        "{}  {}  (family: {} members; estimated {:.1}–{:.1} core seconds)\n",
+        family.id,
+        out.join("family.json").display(),
+        written,
+        plan.estimate_core_seconds.0,
+        plan.estimate_core_seconds.1
+    );
+    for row in &family.rows {
+        o.push_str(&format!(
+            "  v_eff {}: r_eff {:?} µm, worst accepted midpoint error {:.2e}\n",
+            row.veff, row.reff_um, row.worst_accepted_error
+        ));
+    }
+    Ok(o)
 }
 
 /// `--distribution`: written out, or `@FILE.json`, a structured distribution (the key's JSON form)
@@ -566,6 +730,83 @@ fn progress_bar(estimated_core_seconds: f64, what: &str) -> indicatif::ProgressB
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
+}
+
+/// `--sun` / `--white`: etr or blackbody:T.
+fn spectrum_arg(flag: &str, s: &str) -> Result<glory_optics::solar::SolarSpectrum, UsageError> {
+    use glory_optics::solar::SolarSpectrum;
+    if s == "etr" {
+        return Ok(SolarSpectrum::AstmG173Etr);
+    }
+    if let Some(t) = s.strip_prefix("blackbody:") {
+        if let Ok(temperature_k) = t.parse::<f64>() {
+            if temperature_k.is_finite() && (1000.0..=100_000.0).contains(&temperature_k) {
+                return Ok(SolarSpectrum::Blackbody { temperature_k });
+            }
+        }
+    }
+    Err(UsageError(format!(
+        "{flag} {s:?}: allowed etr or blackbody:T with T in [1000, 100000] K"
+    )))
+}
+
+fn run_lut_export(a: ExportArgs) -> Result<String, UsageError> {
+    let mut tables = Vec::with_capacity(a.files.len());
+    for f in &a.files {
+        let bytes = std::fs::read(f).map_err(|e| UsageError(format!("{}: {e}", f.display())))?;
+        tables.push(
+            glory_format::decode(&bytes)
+                .map_err(|e| UsageError(format!("{}: {e}", f.display())))?,
+        );
+    }
+    let angles = match &a.angles_deg {
+        None => None,
+        Some(g) => {
+            let v = parse_grid("--angles-deg", g)?;
+            let uniform = v.len() >= 2
+                && v.windows(2)
+                    .all(|w| ((w[1] - w[0]) - (v[1] - v[0])).abs() < 1e-9 * (1.0 + w[1].abs()));
+            if !uniform {
+                return Err(UsageError(format!(
+                    "--angles-deg {g}: a texture needs uniform angles START:STOP:COUNT"
+                )));
+            }
+            Some((v[0], v[v.len() - 1], v.len()))
+        }
+    };
+    let settings = glory_export::Settings {
+        moments: glory_export::moments::Options {
+            streams: a.streams,
+            cutoff: a.moment_cutoff,
+            count: a.moments,
+        },
+        mitsuba: glory_export::mitsuba::Options {
+            number_density_cm3: a.number_density_cm3,
+            unit_m: a.unit_m,
+            tolerance: a.phase_tolerance,
+        },
+        texture: glory_export::texture::Options {
+            sun: spectrum_arg("--sun", &a.sun)?,
+            white: match a.white.as_str() {
+                "sun" => None,
+                w => Some(spectrum_arg("--white", w)?),
+            },
+            angles,
+        },
+    };
+    let refs: Vec<&glory_format::Table> = tables.iter().collect();
+    let bytes = glory_export::export(&a.to, &refs, &settings).map_err(|e| UsageError(e.0))?;
+    write_atomically(&a.out, |w| {
+        std::io::Write::write_all(w, &bytes).map_err(|e| e.to_string())
+    })?;
+    Ok(format!(
+        "{}  {}  ({} table{}, {} bytes)\n",
+        a.to,
+        a.out.display(),
+        tables.len(),
+        if tables.len() == 1 { "" } else { "s" },
+        bytes.len()
+    ))
 }
 
 fn run_lut_inspect(a: InspectArgs) -> Result<String, UsageError> {
