@@ -2,7 +2,8 @@
 # The crate map of ARCHITECTURE.md, checked against what Cargo resolves:
 #   - the server depends on the request layer, the renderer and the format, never on the client;
 #   - the table client builds without plotting, command-line or image crates;
-#   - the request layer and the format know nothing of the renderer, the client or HTTP.
+#   - the request layer and the format know nothing of the renderer, the client or HTTP;
+#   - the Python module links neither the CLI nor the server, nor image or plotting crates.
 # Exits non-zero naming the first dependency that breaks the map.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,6 +27,7 @@ forbid glory-request glory-render glory-client glory-server ureq axum tokio png 
 forbid glory-format glory-optics glory-request glory-render glory-client
 forbid glory-optics glory-format glory-request glory-render glory-client
 forbid glory-render glory-client glory-server ureq axum tokio plotters clap
+forbid glory-python glory-cli glory-server axum tokio plotters clap indicatif png exr
 n_client=$(deps glory-client | wc -l)
 n_cli=$(deps glory-cli | wc -l)
 n_server=$(deps glory-server | wc -l)

@@ -51,3 +51,12 @@ echo "== crate dependency map"
 scripts/check-deps.sh
 echo "== cargo test"
 cargo test --workspace --locked
+# The Python package (python/): its wheel, built by maturin into the workspace's target dir (release
+# profile; one abi3 wheel for CPython >= 3.9), installed into the test venv, and its pytest suite,
+# which drives the glory and glory-server binaries that `cargo test` has just built.
+echo "== Python package: maturin wheel, pytest"
+wheel_dir="$(mktemp -d "${TMPDIR:-/tmp}/glory-wheel.XXXXXX")"
+trap 'rm -rf "$GLORY_CACHE_DIR" "$wheel_dir"' EXIT
+"$venv/bin/maturin" build --quiet --release --locked -m python/Cargo.toml --out "$wheel_dir"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$wheel_dir"/glory-*.whl
+GLORY_BIN_DIR="${CARGO_TARGET_DIR:-target}/debug" "$venv/bin/python" -m pytest -q python/tests
