@@ -83,9 +83,16 @@ pub fn render_picture<'py>(
             let prepared = glory_request::prepare(s)?;
             Ok(front.get_prepared(&prepared, &|e| relay.show(e))?)
         };
-        let first = get(&p.table)?;
-        let second = p.second_table.as_ref().map(get).transpose()?;
-        let img = render_image(&p, &first.table, second.as_ref().map(|o| &o.table), &|f| {
+        // Rendered from the tables as their files hold them (a table built here narrowed to its
+        // precision), so that a picture is the same whether its table was built or cached.
+        let first = Table::obtained(get(&p.table)?);
+        let second = p
+            .second_table
+            .as_ref()
+            .map(get)
+            .transpose()?
+            .map(Table::obtained);
+        let img = render_image(&p, &first.table, second.as_ref().map(|t| &t.table), &|f| {
             relay.fraction(f)
         })
         .map_err(|e| Failure::Other(e.0))?;
@@ -116,15 +123,9 @@ pub fn render_picture<'py>(
                 .into_any()
         }
     };
-    let table = Bound::new(
-        py,
-        Table::new(first.table, first.bytes, first.origin.as_str()),
-    )?;
+    let table = Bound::new(py, first)?;
     let second = match second {
-        Some(o) => Some(Bound::new(
-            py,
-            Table::new(o.table, o.bytes, o.origin.as_str()),
-        )?),
+        Some(t) => Some(Bound::new(py, t)?),
         None => None,
     };
     let items: Vec<Bound<'py, PyAny>> = vec![

@@ -25,6 +25,17 @@ pub struct Table {
 }
 
 impl Table {
+    /// A table as the table front handed it over. A table built here holds the builder's float64
+    /// values; it is narrowed to its storage precision, so that its arrays are those of its file
+    /// (and of the same table from the cache, a server or `open_table`), bit for bit.
+    pub fn obtained(o: glory_client::Obtained) -> Self {
+        let table = match o.origin {
+            glory_client::Origin::Built => o.table.narrowed(),
+            _ => o.table,
+        };
+        Table::new(table, o.bytes, o.origin.as_str())
+    }
+
     pub fn new(table: glory_format::Table, bytes: Vec<u8>, origin: &'static str) -> Self {
         Table {
             table,
@@ -159,11 +170,12 @@ impl Table {
     }
     fn __repr__(&self) -> String {
         let t = &self.table;
+        let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
         format!(
-            "<glory.Table {} ({} wavelengths × {} angles, r_eff {:.4} µm, tolerance {:e}, {})>",
+            "<glory.Table {} ({} × {}, r_eff {:.4} µm, tolerance {:e}, {})>",
             &t.id.as_str()[..12],
-            t.wavelengths_nm.len(),
-            t.angles_deg.len(),
+            count(t.wavelengths_nm.len(), "wavelength"),
+            count(t.angles_deg.len(), "angle"),
             t.moments.reff_um,
             t.tolerance,
             self.origin
@@ -411,8 +423,7 @@ pub fn get_table(
     if let Some(e) = relay.take_error() {
         return Err(e);
     }
-    let got = raise(py, got)?;
-    Ok(Table::new(got.table, got.bytes, got.origin.as_str()))
+    Ok(Table::obtained(raise(py, got)?))
 }
 
 /// `_glory.get_table_by_id(id, server, ...)`: a table by its id from the cache or the server.
@@ -436,8 +447,7 @@ pub fn get_table_by_id(
     if let Some(e) = relay.take_error() {
         return Err(e);
     }
-    let got = raise(py, got)?;
-    Ok(Table::new(got.table, got.bytes, got.origin.as_str()))
+    Ok(Table::obtained(raise(py, got)?))
 }
 
 /// `_glory.check_server(url)`: refuses an unusable server URL (before any connection).

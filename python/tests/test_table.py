@@ -123,7 +123,9 @@ def test_files_the_cli_builds_read_here(glory_cli, tmp_path):
     assert t.id == here.id
     j = inspect_json(glory_cli, out)
     np.testing.assert_array_equal(np.array(j["p11"]), t.p11)
+    # The file is f32; a table built here has its file's values (narrowed), bit for bit.
     np.testing.assert_array_equal(t.cext_um2, here.cext_um2)
+    assert t.to_bytes() == here.to_bytes() == out.read_bytes()
 
 
 def cli_error(glory_cli, *args):
