@@ -35,9 +35,13 @@ pub use error::OpticsError;
 /// (terms below 1e-9 × tolerance of the largest), the proxy stage of 24 angles, the Chebyshev nodes
 /// in θ for the orders the sums use (`chebsum`), the coefficient lanes' fused multiply-adds
 /// (`fma`, a change of rounding) and their continued fractions stopping lane by lane (`lentz1`: the
-/// start of the logarithmic derivative no longer iterates past its convergence; 1e-15 changes).
+/// start of the logarithmic derivative no longer iterates past its convergence; 1e-15 changes), and
+/// the size bands (`bands1.25`: each band of size parameter, 1.25× apart, summed at the Chebyshev
+/// nodes of its own top order and mapped to the requested angles once, the refinement's scale read
+/// through the local interpolation; the values move by rounding and the refinement's choices by
+/// the scale's 1e-4).
 pub const ENGINE_VERSION: &str = concat!(
     "glory-optics/",
     env!("CARGO_PKG_VERSION"),
-    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma-lentz1"
+    "+gk15-sumabs-dx0.5-cut1e-9-proxy24-chebsum-fma-lentz1-bands1.25"
 );

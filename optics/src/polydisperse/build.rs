@@ -10,7 +10,7 @@ use super::interpolation::{AngleInterpolation, sorted_distinct};
 use super::refine::integrate_wavelength;
 use super::request::TableRequest;
 use super::scratch::{ScratchPool, VecPool};
-use super::stage::Wavelength;
+use super::stage::{Band, Wavelength};
 use super::table::{SizeAveragedTable, WavelengthResult};
 use crate::OpticsError;
 use crate::mie::{self, AngleSet, BatchTable};
@@ -87,6 +87,10 @@ pub struct BuildOptions {
     ///
     /// [`SPECULATION_SCORE`]: super::SPECULATION_SCORE
     pub speculate: bool,
+    /// Split the full stage's size range into bands, each evaluated at the Chebyshev nodes for its
+    /// own top order ([`BAND_RATIO`]); off, one band for the largest droplet (the builder before the
+    /// bands, for measurements). On by default.
+    pub size_bands: bool,
 }
 
 impl Default for BuildOptions {
@@ -96,6 +100,7 @@ impl Default for BuildOptions {
             proxy_angles: PROXY_ANGLES,
             angle_nodes: true,
             speculate: true,
+            size_bands: true,
         }
     }
 }
@@ -134,38 +139,43 @@ pub fn build_with_options(
             .sum();
         progress(sum / nw as f64);
     };
+    let proxy_band = proxy_set.as_ref().map(|set| {
+        [Band {
+            x_top: f64::INFINITY,
+            angles: set,
+            table: proxy_table.as_ref(),
+            interp: None,
+        }]
+    });
     let one = |iw: usize| -> Result<WavelengthResult, OpticsError> {
         let l = req.wavelengths_nm[iw];
-        // The angles each wavelength evaluates: Chebyshev nodes for its own largest order (fewer at
-        // the longer wavelengths), or the requested angles; πₙ ± τₙ tabulated for them.
-        let n_max = largest_order(req, l);
-        let interp = if options.angle_nodes {
-            AngleInterpolation::new(&req.angles_deg, largest_summed_order(req, l, n_max)?)?
-        } else {
-            None
-        };
-        let angles = match &interp {
-            Some(i) => AngleSet::from_degrees(&i.nodes_deg)?,
-            None => AngleSet::from_degrees(&req.angles_deg)?,
-        };
-        let table = batch_table(req, &angles, n_max, kernel)?;
+        // The angles each band of size parameter evaluates: Chebyshev nodes for its own largest
+        // order, or the requested angles; πₙ ± τₙ tabulated for them.
+        let stores = band_stores(req, l, options)?;
+        let bands: Vec<Band<'_>> = stores
+            .iter()
+            .map(|s| Band {
+                x_top: s.x_top,
+                angles: &s.angles,
+                table: s.table.as_ref(),
+                interp: s.interp.as_ref(),
+            })
+            .collect();
         let (full_vecs, proxy_vecs) = (VecPool::default(), VecPool::default());
         let wl = Wavelength {
             k: 2.0 * std::f64::consts::PI * req.medium_index / (l / 1000.0),
             dx0: req.initial_panel_dx,
             m: req.index.at(l)? / req.medium_index,
-            angles: &angles,
-            table: table.as_ref(),
+            bands: &bands,
+            requested: req.angles_deg.len(),
             term_cutoff: term_cutoff(req.tolerance),
             dist: &req.distribution,
-            interp: interp.as_ref(),
             pool: &pool,
             vecs: &full_vecs,
         };
-        let proxy = proxy_set.as_ref().map(|set| Wavelength {
-            angles: set,
-            table: proxy_table.as_ref(),
-            interp: None,
+        let proxy = proxy_band.as_ref().map(|band| Wavelength {
+            bands: band,
+            requested: band[0].angles.len(),
             vecs: &proxy_vecs,
             ..wl
         });
@@ -205,24 +215,105 @@ fn largest_order(req: &TableRequest, l: f64) -> usize {
     mie::max_terms(mie::size_parameter(r_max * 1000.0, l, req.medium_index))
 }
 
-/// The highest order the angular sums use at vacuum wavelength `l` (nm), for the Chebyshev nodes:
-/// the most terms any of eight droplets at the top of the range, 0.25 apart in x, keeps under the
-/// sums' cutoff ([`term_cutoff`]; the count moves by a term or two with the resonances), plus a
-/// margin of 4, at most `n_max`. The coefficients themselves run on to 1e-22 of the largest term, about 10 % more
-/// orders at x = 343 (421 against 379 here); those orders add below 1e-12 of the sums, and the nodes'
-/// own margin (10 + 12 (2Nℓ)^⅓ beyond degree 2Nℓ) covers a component a few orders higher.
-fn largest_summed_order(req: &TableRequest, l: f64, n_max: usize) -> Result<usize, OpticsError> {
-    let (_, r_max) = req.distribution.range();
-    let x_max = mie::size_parameter(r_max * 1000.0, l, req.medium_index);
-    let m = req.index.at(l)? / req.medium_index;
+/// The highest order the angular sums use for droplets up to size parameter `x_top` at index `m`,
+/// for the Chebyshev nodes: the most terms any of eight droplets at the top of the range, 0.25 apart
+/// in x, keeps under the sums' cutoff ([`term_cutoff`]; the count moves by a term or two with the
+/// resonances), plus a margin of 4, at most `n_max`. The coefficients themselves run on to 1e-22 of
+/// the largest term, about 10 % more orders at x = 343 (421 against 379 here); those orders add
+/// below 1e-12 of the sums, and the nodes' own margin (10 + 12 (2Nℓ)^⅓ beyond degree 2Nℓ) covers a
+/// component a few orders higher.
+fn largest_summed_order(
+    x_top: f64,
+    m: num_complex::Complex64,
+    tolerance: f64,
+    n_max: usize,
+) -> Result<usize, OpticsError> {
     let mut c = mie::MieCoefficients::default();
     let mut top = 0;
     for i in 0..8 {
-        let x = (x_max - 0.25 * i as f64).max(0.5 * x_max);
+        let x = (x_top - 0.25 * i as f64).max(0.5 * x_top);
         c.compute(x, m)?;
-        top = top.max(mie::trimmed_terms(&c, term_cutoff(req.tolerance)));
+        top = top.max(mie::trimmed_terms(&c, term_cutoff(tolerance)));
     }
     Ok((top + 4).min(n_max))
+}
+
+/// Ratio of the size parameters that bound neighbouring bands of the full stage: each band's
+/// Chebyshev nodes follow its own top order, so a radius is summed at no more than 1.25× the
+/// nodes its own order needs (measured in BENCHMARKS.md, *How the cost grows*).
+pub const BAND_RATIO: f64 = 1.25;
+
+/// Most bands a wavelength's full stage splits its size range into.
+pub(super) const MAX_BANDS: usize = 24;
+
+/// One band's angles, table and map, owned ([`Band`] borrows them).
+struct BandStore {
+    x_top: f64,
+    angles: AngleSet,
+    table: Option<BatchTable>,
+    interp: Option<AngleInterpolation>,
+}
+
+/// The full stage's bands at vacuum wavelength `l` (nm), ascending: the top one up to the
+/// largest droplet, then down by [`BAND_RATIO`] while the bands below still hold droplets and take
+/// fewer angles; bands at the requested angles (where nodes would not be fewer) are one band. The
+/// lower bands stop where their tables together would pass [`BATCH_TABLE_MAX_BYTES`] (the lowest
+/// band then takes every smaller droplet too). Without angle nodes, one band at the requested
+/// angles.
+fn band_stores(
+    req: &TableRequest,
+    l: f64,
+    options: &BuildOptions,
+) -> Result<Vec<BandStore>, OpticsError> {
+    let (r_min, r_max) = req.distribution.range();
+    let x_min = mie::size_parameter(r_min * 1000.0, l, req.medium_index);
+    let x_max = mie::size_parameter(r_max * 1000.0, l, req.medium_index);
+    let m = req.index.at(l)? / req.medium_index;
+    let (mut stores, mut table_bytes) = (Vec::<BandStore>::new(), 0);
+    let mut x_top = x_max;
+    loop {
+        let n_max = if stores.is_empty() {
+            largest_order(req, l)
+        } else {
+            mie::max_terms(x_top)
+        };
+        let interp = if options.angle_nodes {
+            let summed = largest_summed_order(x_top, m, req.tolerance, n_max)?;
+            AngleInterpolation::new(&req.angles_deg, summed)?
+        } else {
+            None
+        };
+        let angles = match &interp {
+            Some(i) => AngleSet::from_degrees(&i.nodes_deg)?,
+            None => AngleSet::from_degrees(&req.angles_deg)?,
+        };
+        let t_bytes = BatchTable::bytes(&angles, n_max);
+        let fits = table_bytes + t_bytes <= BATCH_TABLE_MAX_BYTES;
+        let same_as_above = stores
+            .last()
+            .is_some_and(|s| s.interp.is_none() && interp.is_none());
+        if !stores.is_empty() && !fits {
+            break;
+        }
+        if !same_as_above {
+            table_bytes += t_bytes;
+            let table = batch_table(req, &angles, n_max, options.kernel)?;
+            stores.push(BandStore {
+                x_top,
+                angles,
+                table,
+                interp,
+            });
+        }
+        x_top /= BAND_RATIO;
+        let more = options.angle_nodes && options.size_bands;
+        if !more || x_top <= x_min || stores.len() >= MAX_BANDS {
+            break;
+        }
+    }
+    // A band merged into the one above takes its droplets: the band above reaches down.
+    stores.reverse();
+    Ok(stores)
 }
 
 /// `count` of the requested angles, evenly spread over them in sorted order (both ends kept), for

@@ -3,7 +3,6 @@
 //! the local Lagrange one for the panels' error estimates, and the kernel that applies the map.
 
 use crate::OpticsError;
-use crate::simd::{self, Level};
 
 /// Requested angles served from Chebyshev nodes in θ.
 ///
@@ -22,17 +21,19 @@ use crate::simd::{self, Level};
 pub struct AngleInterpolation {
     /// The nodes, degrees, both ends of the requested span included exactly.
     pub nodes_deg: Vec<f64>,
-    /// Weight of node i for requested angle t at `i·requested + t` (node-major, so that applying
-    /// the map is a run of contiguous multiply-adds).
-    weights: Vec<f64>,
+    /// The requested angles, degrees, in request order.
+    requested_deg: Vec<f64>,
+    /// The barycentric weights of the nodes (second-kind points: ±1, halved at the ends).
+    bary: Vec<f64>,
     pub(super) requested: usize,
     /// For the panels' error estimates: per requested angle, the first of its [`LOCAL`] nearest
     /// nodes and their Lagrange weights.
     local: Vec<(usize, [f64; LOCAL])>,
 }
 
-/// Largest map from nodes to requested angles [`AngleInterpolation`] builds (8 bytes per node and
-/// angle: 1.5 MB for 601 angles); beyond it the angles are evaluated directly.
+/// Largest map from nodes to requested angles [`AngleInterpolation`] takes on (nodes × angles × 8
+/// bytes: 1.5 MB for 601 angles; the exact map is formed as it is applied, once per table, and not
+/// stored); beyond it the angles are evaluated directly.
 pub const INTERPOLATION_MAX_BYTES: usize = 64 << 20;
 
 /// How many Chebyshev nodes [`AngleInterpolation::new`] takes for the distinct sorted angles
@@ -67,49 +68,25 @@ impl AngleInterpolation {
         let Some(count) = interpolation_nodes(&sorted, degrees.len(), n_max) else {
             return Ok(None);
         };
-        let mid = 0.5 * (lo + hi);
         let last = count - 1;
-        let nodes_deg: Vec<f64> = (0..count)
-            .map(|i| match i {
-                0 => hi,
-                i if i == last => lo,
-                i => mid + 0.5 * (hi - lo) * (std::f64::consts::PI * i as f64 / last as f64).cos(),
-            })
-            .collect();
+        let nodes_deg = node_degrees(lo, hi, count);
         let bary: Vec<f64> = (0..count)
             .map(|i| {
                 let s = if i % 2 == 0 { 1.0 } else { -1.0 };
                 if i == 0 || i == last { 0.5 * s } else { s }
             })
             .collect();
-        let a = degrees.len();
-        let mut weights = vec![0.0; a * count];
-        let mut row = vec![0.0; count];
-        for (t, &d) in degrees.iter().enumerate() {
-            row.iter_mut().for_each(|r| *r = 0.0);
-            if let Some(k) = nodes_deg.iter().position(|&n| n == d) {
-                row[k] = 1.0;
-            } else {
-                let mut total = 0.0;
-                for (r, (&n, &w)) in row.iter_mut().zip(nodes_deg.iter().zip(&bary)) {
-                    *r = w / (d - n);
-                    total += *r;
-                }
-                row.iter_mut().for_each(|r| *r /= total);
-            }
-            for (i, &r) in row.iter().enumerate() {
-                weights[i * a + t] = r;
-            }
-        }
         // Nodes run from hi down to lo; the LOCAL nearest to d form a window.
         let local = degrees
             .iter()
             .map(|&d| {
-                let nearest = nodes_deg
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| (a.1 - d).abs().total_cmp(&(b.1 - d).abs()))
-                    .map_or(0, |n| n.0);
+                // The first node at or below d, or the one before it (the nodes descend).
+                let i = nodes_deg.partition_point(|&n| n > d).min(count - 1);
+                let nearest = match i {
+                    0 => 0,
+                    i if (nodes_deg[i - 1] - d).abs() <= (nodes_deg[i] - d).abs() => i - 1,
+                    i => i,
+                };
                 let start = nearest
                     .saturating_sub(LOCAL / 2)
                     .min(count.saturating_sub(LOCAL));
@@ -130,49 +107,32 @@ impl AngleInterpolation {
             .collect();
         Ok(Some(Self {
             nodes_deg,
-            weights,
+            requested_deg: degrees.to_vec(),
+            bary,
             requested: degrees.len(),
             local,
         }))
     }
 
-    /// Values at the nodes → values at the requested angles.
+    /// Values at the nodes → values at the requested angles, by the exact (barycentric) map,
+    /// formed as it is applied: a division per node and angle, once per table and band.
     pub fn apply(&self, at_nodes: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.requested];
-        match simd::level() {
-            // SAFETY: `simd::level` returns this level only where its features (a superset of
-            // this build's) were detected at run time.
-            #[cfg(target_arch = "x86_64")]
-            Level::Avx512 => unsafe { axpy_columns_avx512(&self.weights, at_nodes, &mut out) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            Level::Avx2 => unsafe { axpy_columns_avx2(&self.weights, at_nodes, &mut out) },
-            Level::Baseline => axpy_columns(&self.weights, at_nodes, &mut out),
-        }
-        out
+        self.requested_deg
+            .iter()
+            .map(|&d| {
+                if let Some(k) = self.nodes_deg.iter().position(|&n| n == d) {
+                    return at_nodes[k];
+                }
+                let (mut num, mut den) = (0.0, 0.0);
+                for ((&n, &w), &v) in self.nodes_deg.iter().zip(&self.bary).zip(at_nodes) {
+                    let r = w / (d - n);
+                    num += r * v;
+                    den += r;
+                }
+                num / den
+            })
+            .collect()
     }
-}
-
-/// `out += Σᵢ vᵢ · columnᵢ`, the columns `out.len()` long one after another in `columns`.
-#[inline(always)]
-fn axpy_columns(columns: &[f64], v: &[f64], out: &mut [f64]) {
-    for (column, &v) in columns.chunks_exact(out.len()).zip(v) {
-        for (o, w) in out.iter_mut().zip(column) {
-            *o += w * v;
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn axpy_columns_avx512(columns: &[f64], v: &[f64], out: &mut [f64]) {
-    axpy_columns(columns, v, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn axpy_columns_avx2(columns: &[f64], v: &[f64], out: &mut [f64]) {
-    axpy_columns(columns, v, out)
 }
 
 impl AngleInterpolation {
@@ -185,10 +145,34 @@ impl AngleInterpolation {
         }));
     }
 
+    /// Values at the nodes → values at the requested angles by the local interpolation (about
+    /// 1e-4 of the values: for the refinement's scale, not the table), appended to `out`.
+    pub(super) fn apply_local(&self, at_nodes: &[f64], out: &mut Vec<f64>) {
+        out.extend(self.local.iter().map(|(start, w)| {
+            w.iter()
+                .zip(&at_nodes[*start..])
+                .map(|(w, v)| w * v)
+                .sum::<f64>()
+        }));
+    }
+
     /// Number of nodes.
     pub fn nodes(&self) -> usize {
         self.nodes_deg.len()
     }
+}
+
+/// `count` Chebyshev–Lobatto nodes over [lo, hi] degrees, from hi down to lo, both ends exact.
+pub(super) fn node_degrees(lo: f64, hi: f64, count: usize) -> Vec<f64> {
+    let mid = 0.5 * (lo + hi);
+    let last = count.saturating_sub(1).max(1);
+    (0..count)
+        .map(|i| match i {
+            0 => hi,
+            i if i == last => lo,
+            i => mid + 0.5 * (hi - lo) * (std::f64::consts::PI * i as f64 / last as f64).cos(),
+        })
+        .collect()
 }
 
 /// The distinct values of `degrees`, ascending.

@@ -40,8 +40,13 @@
 //! Dense angle grids are evaluated at fewer Chebyshev nodes in θ and interpolated exactly (every
 //! size-averaged angular quantity is a cosine polynomial of bounded degree; [`AngleInterpolation`]):
 //! 601 angles over 150–180° become 283 nodes at 550 nm (the 383 orders the sums use up to x = 343).
-//! Each panel's error estimate is carried to
-//! the requested angles by a local interpolation, the final i₁, i₂ by the exact one.
+//! A panel's share is a cosine polynomial of the degree its own radii's orders give, so the full
+//! stage splits the size range into **size bands** [`BAND_RATIO`] = 1.25 apart in x (from the
+//! largest droplet down; at most 24, their tables together within [`BATCH_TABLE_MAX_BYTES`]), each
+//! summed at the nodes of its own top order: on the glory slice 31 % fewer (term × angle × radius)
+//! units than at the largest droplet's nodes, 42 % on the full sphere. Each band's sums go to the
+//! requested angles by the exact map once, at the end; each panel's error estimate, and the scale
+//! the refinement compares it with, by a local interpolation (to about 1e-4 of the values).
 //!
 //! ## Cost
 //! Each radius costs its coefficients aₙ, bₙ (eight radii at once, one per vector lane:
@@ -53,11 +58,13 @@
 //! build.
 //!
 //! ## Memory
-//! Bounded whatever the request: each wavelength's table of πₙ ± τₙ is at most
-//! [`BATCH_TABLE_MAX_BYTES`] (256 MiB; beyond it the builder falls back to the recurrence, which
-//! needs no table: 16 bytes × (evaluated angles rounded up to 16) × (n_max rounded up to even + 2),
-//! e.g. 2 MB for the 283 nodes of 601 angles at x ≤ 343), the proxy stage's is smaller; the map from
-//! nodes to requested angles at most [`INTERPOLATION_MAX_BYTES`] (64 MiB; 1.5 MB for 601 angles);
+//! Bounded whatever the request: each wavelength's tables of πₙ ± τₙ, one per size band, are
+//! together at most [`BATCH_TABLE_MAX_BYTES`] (256 MiB; a top table beyond it makes the builder
+//! fall back to the recurrence, which needs no table: 16 bytes × (evaluated angles rounded up to 16)
+//! × (n_max rounded up to even + 2), e.g. 2 MB for the 283 nodes of 601 angles at x ≤ 343, and the
+//! bands below it about 2.8× that together), the proxy stage's is smaller; the maps from nodes to
+//! requested angles are formed as they are applied, and hold 88 bytes per requested angle and band
+//! (each map at most [`INTERPOLATION_MAX_BYTES`] if it were stored);
 //! each thread holds 15 × angles × 32 bytes of amplitudes; one wavelength's panels hold at most
 //! `max_panels × (3·angles + 7) × 8` bytes, and a proxy stage's at most that much more for the
 //! full-angle panels it speculated (each counted against the same `max_panels`); two wavelengths are
@@ -76,8 +83,8 @@ mod stage;
 mod table;
 
 pub use build::{
-    AngularKernel, BATCH_TABLE_MAX_BYTES, BuildOptions, PROXY_ANGLES, WAVELENGTHS_AT_ONCE, build,
-    build_with_kernel, build_with_options,
+    AngularKernel, BAND_RATIO, BATCH_TABLE_MAX_BYTES, BuildOptions, PROXY_ANGLES,
+    WAVELENGTHS_AT_ONCE, build, build_with_kernel, build_with_options,
 };
 pub use estimate::CostEstimate;
 pub use interpolation::{AngleInterpolation, INTERPOLATION_MAX_BYTES};

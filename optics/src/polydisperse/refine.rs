@@ -2,7 +2,7 @@
 //! i₁ + i₂ and the cross-sections meet the tolerance ([`refine`]), first on the proxy stage's
 //! angles and then on every angle, with the atoms added exactly ([`integrate_wavelength`]).
 
-use super::stage::{N_CROSS, Panel, Speculation, Wavelength, evaluate_panels};
+use super::stage::{Panel, Speculation, Wavelength, evaluate_panels};
 use super::table::{WavelengthResult, finish_wavelength};
 use crate::OpticsError;
 
@@ -12,13 +12,16 @@ struct Refined {
     error_estimate: f64,
     radii: usize,
     terms: u64,
-    /// Σ terms of the full-stage evaluations speculated on the way (whether their spans survived
-    /// or not), to count in the full stage's work.
+    /// The (term × angle × radius) work of its evaluations.
+    work: f64,
+    /// Σ terms, and the work, of the full-stage evaluations speculated on the way (whether their
+    /// spans survived or not), to count in the full stage's.
     speculated_terms: u64,
+    speculated_work: f64,
 }
 
 /// Bisect `panels` of `wl`, worst first, until the summed error estimate of every angle's i₁ + i₂
-/// and of C_ext, C_sca is below `tol` of its value (`base`: what the atoms add, in the panels'
+/// and of C_ext, C_sca is below `tol` of its value (`base`: what the atoms add, in the top band's
 /// layout), or `max_panels` is reached. `progress` gets the fraction of the way, on a log scale, from
 /// the first estimate to the tolerance. With `full` (a proxy stage), new panels born below
 /// [`SPECULATION_SCORE`] are evaluated for `full` too.
@@ -33,8 +36,8 @@ fn refine(
     max_panels: usize,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Refined, OpticsError> {
-    let j = wl.angles.len();
     let (mut radii, mut terms, mut speculated_terms) = (0usize, 0u64, 0u64);
+    let (mut work, mut speculated_work) = (0.0, 0.0);
     let mut first_ratio = None;
     let error_estimate = loop {
         // Totals over panels (recomputed: cheap next to the Mie work, and free of drift). The
@@ -42,17 +45,23 @@ fn refine(
         // as if unresolved Mie ripple gave errors of random sign, underestimates the error at
         // 180°: missed resonance peaks bias every under-resolved panel low. Measured in
         // BENCHMARKS.md.)
-        let mut value = base.to_vec();
+        // Each band's values in its own layout, then at the requested angles.
+        let mut value = wl.band_values();
+        value[wl.top()].copy_from_slice(base);
         let mut err_sum = vec![0.0; panels.first().map_or(0, |p| p.err.len())];
         for p in &panels {
-            value.iter_mut().zip(&p.value).for_each(|(t, v)| *t += v);
+            value[p.band]
+                .iter_mut()
+                .zip(&p.value)
+                .for_each(|(t, v)| *t += v);
             err_sum.iter_mut().zip(&p.err).for_each(|(t, v)| *t += v);
         }
-        let sum: Vec<f64> = (0..j).map(|i| value[i] + value[j + i]).collect();
-        let scale: Vec<f64> = wl
-            .at_requested(&sum)
-            .into_iter()
-            .chain([value[2 * j], value[2 * j + 1]])
+        let (i1, i2, cross) = wl.at_requested(&value, false);
+        let scale: Vec<f64> = i1
+            .iter()
+            .zip(&i2)
+            .map(|(a, b)| a + b)
+            .chain([cross[0], cross[1]])
             .map(|v| v.abs().max(f64::MIN_POSITIVE))
             .collect();
         let ratio = err_sum
@@ -105,10 +114,13 @@ fn refine(
         let mut new = evaluate_panels(wl, &halves, speculation.as_ref())?;
         radii += 15 * new.len();
         terms += new.iter().map(|p| p.terms).sum::<u64>();
-        speculated_terms += new
-            .iter()
-            .filter_map(|p| p.full.as_ref().map(|f| f.terms))
-            .sum::<u64>();
+        work += new.iter().map(|p| wl.work(p.band, p.terms)).sum::<f64>();
+        if let Some(fw) = full {
+            for f in new.iter().filter_map(|p| p.full.as_ref()) {
+                speculated_terms += f.terms;
+                speculated_work += fw.work(f.band, f.terms);
+            }
+        }
         let mut remove = batch;
         remove.sort_unstable_by(|a, b| b.cmp(a));
         for i in remove {
@@ -121,7 +133,9 @@ fn refine(
         error_estimate,
         radii,
         terms,
+        work,
         speculated_terms,
+        speculated_work,
     })
 }
 
@@ -138,20 +152,19 @@ pub(super) fn integrate_wavelength(
     max_panels: usize,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<WavelengthResult, OpticsError> {
-    let j = wl.angles.len();
-    let q = 2 * j + N_CROSS;
-    let mut total = vec![0.0; q];
+    let top = wl.top();
+    let mut total = wl.band_values();
     let mut radii = 0usize;
     let mut terms = 0u64;
     let mut work = 0.0;
 
-    // The monodisperse parts are exact: one evaluation each.
+    // The monodisperse parts are exact: one evaluation each, at the top band's angles.
     let mut scratch = wl.new_scratch();
     for atom in wl.dist.atoms() {
-        terms += wl.add_radius(atom.r_um, atom.weight, &mut scratch, &mut total)?;
+        terms += wl.add_radius(top, atom.r_um, atom.weight, &mut scratch, &mut total[top])?;
         radii += 1;
     }
-    work += terms as f64 * wl.angles.evaluations() as f64;
+    work += wl.work(top, terms);
     let mut panels: Vec<Panel> = Vec::new();
     let mut error_estimate = 0.0;
     if wl.dist.has_continuous() {
@@ -161,27 +174,29 @@ pub(super) fn integrate_wavelength(
         debug_assert!(spans.first().is_none_or(|s| s.0 == r_min));
         debug_assert!(spans.last().is_none_or(|s| s.1 == r_max));
         let mut stage_progress: (f64, f64) = (0.0, 1.0);
-        let (mut ready, mut speculated_terms) = (Vec::new(), 0u64);
+        let (mut ready, mut speculated_terms, mut speculated_work) = (Vec::new(), 0u64, 0.0);
         if let Some(pw) = proxy {
             // The atoms in the proxy's layout, for its scale.
-            let pj = pw.angles.len();
-            let mut base = vec![0.0; 2 * pj + N_CROSS];
+            let ptop = pw.top();
+            let mut base = pw.band_values();
             let mut ps = pw.new_scratch();
             let mut pterms = 0;
             for atom in wl.dist.atoms() {
-                pterms += pw.add_radius(atom.r_um, atom.weight, &mut ps, &mut base)?;
+                pterms += pw.add_radius(ptop, atom.r_um, atom.weight, &mut ps, &mut base[ptop])?;
             }
+            work += pw.work(ptop, pterms);
             let first = evaluate_panels(pw, &spans, None)?;
             let first_radii = 15 * first.len();
             pterms += first.iter().map(|p| p.terms).sum::<u64>();
+            work += first.iter().map(|p| pw.work(p.band, p.terms)).sum::<f64>();
             let report = |f: f64| progress(0.5 * f);
             let full = if speculate { Some(wl) } else { None };
-            let done = refine(pw, full, first, &base, tol, max_panels, &report)?;
+            let done = refine(pw, full, first, &base[ptop], tol, max_panels, &report)?;
             radii += first_radii + done.radii;
             pterms += done.terms;
             terms += pterms;
-            work += pterms as f64 * pw.angles.evaluations() as f64;
-            speculated_terms = done.speculated_terms;
+            work += done.work;
+            (speculated_terms, speculated_work) = (done.speculated_terms, done.speculated_work);
             // The spans it ended with: those evaluated for the full stage already, and the rest.
             spans.clear();
             for p in done.panels {
@@ -194,32 +209,35 @@ pub(super) fn integrate_wavelength(
         }
         let mut first = evaluate_panels(wl, &spans, None)?;
         let mut fterms: u64 = first.iter().map(|p| p.terms).sum::<u64>() + speculated_terms;
+        work += first.iter().map(|p| wl.work(p.band, p.terms)).sum::<f64>() + speculated_work;
         radii += 15 * first.len();
         first.append(&mut ready);
         // In span order, as one evaluation of every span would give them.
         first.sort_unstable_by(|a, b| a.a.total_cmp(&b.a));
         let report = |f: f64| progress(stage_progress.0 + stage_progress.1 * f);
-        let done = refine(wl, None, first, &total, tol, max_panels, &report)?;
+        let done = refine(wl, None, first, &total[top], tol, max_panels, &report)?;
         radii += done.radii;
         fterms += done.terms;
         terms += fterms;
-        work += fterms as f64 * wl.angles.evaluations() as f64;
+        work += done.work;
         error_estimate = done.error_estimate;
         panels = done.panels;
     }
     for p in &panels {
-        total.iter_mut().zip(&p.value).for_each(|(t, v)| *t += v);
+        total[p.band]
+            .iter_mut()
+            .zip(&p.value)
+            .for_each(|(t, v)| *t += v);
     }
-    let (i1, rest) = total.split_at(j);
-    let (i2, cross) = rest.split_at(j);
+    let (i1, i2, cross) = wl.at_requested(&total, true);
     // Interpolated values carry an error of about 1e-15 of the largest over the span: clamp the
     // (physically non-negative) intensities so that a deep minimum cannot round below zero.
     let clamp = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|x| x.max(0.0)).collect() };
-    let (i1, i2) = (clamp(wl.at_requested(i1)), clamp(wl.at_requested(i2)));
+    let (i1, i2) = (clamp(i1), clamp(i2));
     Ok(finish_wavelength(
         &i1,
         &i2,
-        cross,
+        &cross,
         error_estimate,
         radii,
         terms,

@@ -23,6 +23,8 @@ pub(super) struct Panel {
     pub(super) err: Vec<f64>,
     /// Σ of the series terms over the panel's radii.
     pub(super) terms: u64,
+    /// The band of its stage whose angles it was evaluated at ([`Wavelength::bands`]).
+    pub(super) band: usize,
     /// The same span at every angle of the full stage, evaluated from this panel's coefficients
     /// when it was born (proxy stage only; see [`SPECULATION_SCORE`]).
     pub(super) full: Option<Box<Panel>>,
@@ -59,40 +61,116 @@ pub(super) struct Speculation<'a, 'b> {
 /// Number of cross-section quantities after the 2J angular ones.
 pub(super) const N_CROSS: usize = 5;
 
-/// Everything fixed for one wavelength.
-pub(super) struct Wavelength<'a> {
-    pub(super) k: f64,
-    pub(super) dx0: f64,
-    pub(super) m: Complex64,
+/// The angles a stage evaluates the panels of one band of size parameter at: the panels whose
+/// upper end has x ≤ `x_top` and above the band below. Each panel's share of the averaged
+/// intensities is a cosine polynomial of degree ≤ 2N with N the largest order its radii sum, so a
+/// band's Chebyshev nodes need only follow its own top order (the [`polydisperse`] docs, *Angles*).
+///
+/// [`polydisperse`]: super
+#[derive(Clone, Copy)]
+pub(super) struct Band<'a> {
+    pub(super) x_top: f64,
     pub(super) angles: &'a AngleSet,
     /// πₙ, τₙ tabulated once per table, when it fits [`BATCH_TABLE_MAX_BYTES`].
     ///
     /// [`BATCH_TABLE_MAX_BYTES`]: super::BATCH_TABLE_MAX_BYTES
     pub(super) table: Option<&'a BatchTable>,
+    /// When `angles` are Chebyshev nodes standing for the requested angles: the map to them.
+    pub(super) interp: Option<&'a AngleInterpolation>,
+}
+
+impl Band<'_> {
+    /// Length of a panel's values in this band's layout: i1, i2 at its angles, the cross-sections.
+    pub(super) fn values(&self) -> usize {
+        2 * self.angles.len() + N_CROSS
+    }
+
+    /// An angular quantity at the band's angles, at the requested ones: by the exact map, or
+    /// (`exact` false, for the refinement's scale) by the local one, to about 1e-4.
+    pub(super) fn at_requested(&self, v: &[f64], exact: bool) -> Vec<f64> {
+        match self.interp {
+            Some(i) if exact => i.apply(v),
+            Some(i) => {
+                let mut out = Vec::with_capacity(i.requested);
+                i.apply_local(v, &mut out);
+                out
+            }
+            None => v.to_vec(),
+        }
+    }
+}
+
+/// Everything fixed for one wavelength.
+pub(super) struct Wavelength<'a> {
+    pub(super) k: f64,
+    pub(super) dx0: f64,
+    pub(super) m: Complex64,
+    /// The stage's bands, ascending in `x_top`; the last covers every radius (and takes the
+    /// atoms).
+    pub(super) bands: &'a [Band<'a>],
+    /// Number of requested angles (of this stage): the layout of the panels' error estimates.
+    pub(super) requested: usize,
     /// Where the angular sums may stop ([`BatchEvaluator::with_term_cutoff`]).
     pub(super) term_cutoff: f64,
     pub(super) dist: &'a TruncatedDistribution,
-    /// When `angles` are Chebyshev nodes standing for the requested angles: the map to them.
-    pub(super) interp: Option<&'a AngleInterpolation>,
     /// The build's scratches (every stage and wavelength uses the same term cutoff).
     pub(super) pool: &'a ScratchPool,
     /// This stage's dropped panels' vectors.
     pub(super) vecs: &'a VecPool,
 }
 
-impl Wavelength<'_> {
-    /// An angular quantity at the evaluated angles, at the requested ones.
-    pub(super) fn at_requested(&self, v: &[f64]) -> Vec<f64> {
-        match self.interp {
-            Some(i) => i.apply(v),
-            None => v.to_vec(),
-        }
+impl<'a> Wavelength<'a> {
+    /// The band whose angles evaluate a panel ending at radius `b` (µm).
+    pub(super) fn band_of(&self, b: f64) -> usize {
+        let x = self.k * b;
+        self.bands
+            .iter()
+            .position(|band| x <= band.x_top)
+            .unwrap_or(self.bands.len() - 1)
     }
 
-    /// Accumulate `weight ×` the integrand at radius r into `value` (layout of [`Panel::value`]);
-    /// returns the number of series terms used.
+    /// The last band: it covers every radius and holds the atoms.
+    pub(super) fn top(&self) -> usize {
+        self.bands.len() - 1
+    }
+
+    /// One zeroed value vector per band, in its layout.
+    pub(super) fn band_values(&self) -> Vec<Vec<f64>> {
+        self.bands.iter().map(|b| vec![0.0; b.values()]).collect()
+    }
+
+    /// Per-band sums (each in its band's layout) at the requested angles: i₁, i₂ and the
+    /// cross-section sums; `exact` as for [`Band::at_requested`].
+    pub(super) fn at_requested(
+        &self,
+        per_band: &[Vec<f64>],
+        exact: bool,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (mut i1, mut i2) = (vec![0.0; self.requested], vec![0.0; self.requested]);
+        let mut cross = vec![0.0; N_CROSS];
+        for (band, v) in self.bands.iter().zip(per_band) {
+            let j = band.angles.len();
+            for (t, s) in i1.iter_mut().zip(band.at_requested(&v[..j], exact)) {
+                *t += s;
+            }
+            for (t, s) in i2.iter_mut().zip(band.at_requested(&v[j..2 * j], exact)) {
+                *t += s;
+            }
+            cross.iter_mut().zip(&v[2 * j..]).for_each(|(t, s)| *t += s);
+        }
+        (i1, i2, cross)
+    }
+
+    /// The (term × angle × radius) work of `terms` summed at band `band`'s angles.
+    pub(super) fn work(&self, band: usize, terms: u64) -> f64 {
+        terms as f64 * self.bands[band].angles.evaluations() as f64
+    }
+
+    /// Accumulate `weight ×` the integrand at radius r into `value` (layout of [`Panel::value`] in
+    /// `band`); returns the number of series terms used.
     pub(super) fn add_radius(
         &self,
+        band: usize,
         r: f64,
         weight: f64,
         scratch: &mut Scratch,
@@ -102,7 +180,8 @@ impl Wavelength<'_> {
             return Ok(0);
         }
         let x = self.k * r;
-        let j = self.angles.len();
+        let angles = self.bands[band].angles;
+        let j = angles.len();
         let Scratch {
             mie,
             s1,
@@ -111,11 +190,11 @@ impl Wavelength<'_> {
             i2,
             ..
         } = scratch;
-        let c = mie.evaluate(x, self.m, self.angles, s1, s2)?;
+        let c = mie.evaluate(x, self.m, angles, &mut s1[..j], &mut s2[..j])?;
         i1.clear();
-        i1.extend(s1.iter().map(|s| s.norm_sqr()));
+        i1.extend(s1[..j].iter().map(|s| s.norm_sqr()));
         i2.clear();
-        i2.extend(s2.iter().map(|s| s.norm_sqr()));
+        i2.extend(s2[..j].iter().map(|s| s.norm_sqr()));
         Ok(self.accumulate(r, weight, c, &i1[..j], &i2[..j], value))
     }
 
@@ -131,7 +210,7 @@ impl Wavelength<'_> {
         value: &mut [f64],
     ) -> u64 {
         let e = c.efficiencies();
-        let j = self.angles.len();
+        let j = i1.len();
         let w_i = weight / (self.k * self.k);
         for (q, s) in value[..j].iter_mut().zip(i1) {
             *q += w_i * s;
@@ -149,11 +228,16 @@ impl Wavelength<'_> {
         c.terms() as u64
     }
 
+    /// The most angles any band evaluates.
+    fn most_angles(&self) -> usize {
+        self.bands.iter().map(|b| b.angles.len()).max().unwrap_or(0)
+    }
+
     pub(super) fn new_scratch(&self) -> Scratch {
         Scratch {
             mie: Mie::new(),
-            s1: vec![Complex64::default(); self.angles.len()],
-            s2: vec![Complex64::default(); self.angles.len()],
+            s1: vec![Complex64::default(); self.most_angles()],
+            s2: vec![Complex64::default(); self.most_angles()],
             batch: BatchEvaluator::new()
                 .with_term_cutoff(self.term_cutoff)
                 .without_coefficient_vectors(),
@@ -169,7 +253,7 @@ impl Wavelength<'_> {
     fn lease(&self) -> Lease<'_> {
         let pooled = self.pool.0.lock().ok().and_then(|mut p| p.pop());
         let mut scratch = pooled.unwrap_or_else(|| self.new_scratch());
-        let a = self.angles.len();
+        let a = self.most_angles().max(scratch.s1.len());
         scratch.s1.resize(a, Complex64::default());
         scratch.s2.resize(a, Complex64::default());
         Lease {
@@ -180,20 +264,21 @@ impl Wavelength<'_> {
 
     /// Integrate over one panel with the (7, 15) pair.
     fn panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
-        let j = self.angles.len();
-        if let Some(table) = self.table {
-            // All 15 radii at once against the shared table (`mie::batch`).
+        let band = self.band_of(b);
+        let j = self.bands[band].angles.len();
+        if let Some(table) = self.bands[band].table {
+            // All 15 radii at once against the band's table (`mie::batch`).
             let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
             let (batch, i1, i2) = scratch.intensities(15 * j);
             batch.evaluate_intensities(&xs, self.m, table, i1, i2)?;
-            return self.batched_panel(a, b, scratch);
+            return self.batched_panel(band, a, b, scratch);
         }
-        self.kronrod_panel(a, b, scratch, |scratch, kron, gauss, one| {
+        self.kronrod_panel(band, a, b, scratch, |scratch, kron, gauss, one| {
             let mut terms = 0;
             for (r, wk, wg) in kronrod::nodes(a, b) {
                 let pdf = self.dist.pdf(r)?;
                 one.iter_mut().for_each(|v| *v = 0.0);
-                terms += self.add_radius(r, pdf, scratch, one)?;
+                terms += self.add_radius(band, r, pdf, scratch, one)?;
                 for ((k, g), o) in kron.iter_mut().zip(gauss.iter_mut()).zip(&*one) {
                     *k += wk * o;
                     *g += wg * o;
@@ -209,19 +294,20 @@ impl Wavelength<'_> {
     /// the panel, and the scratch gets its buffers back.
     fn kronrod_panel(
         &self,
+        band: usize,
         a: f64,
         b: f64,
         scratch: &mut Scratch,
         sums: impl FnOnce(&mut Scratch, &mut [f64], &mut [f64], &mut [f64]) -> Result<u64, OpticsError>,
     ) -> Result<Panel, OpticsError> {
-        let q = 2 * self.angles.len() + N_CROSS;
+        let q = self.bands[band].values();
         let mut kron = self.vecs.zeros(q);
         let (mut gauss, mut one) = (
             take_zeroed(&mut scratch.gauss, q),
             take_zeroed(&mut scratch.one, q),
         );
         let terms = sums(scratch, &mut kron, &mut gauss, &mut one)?;
-        let panel = self.finish_panel(a, b, kron, &gauss, terms, &mut scratch.diff);
+        let panel = self.finish_panel(band, a, b, kron, &gauss, terms, &mut scratch.diff);
         (scratch.gauss, scratch.one) = (gauss, one);
         Ok(panel)
     }
@@ -234,20 +320,27 @@ impl Wavelength<'_> {
         b: f64,
         scratch: &mut Scratch,
     ) -> Result<Option<Panel>, OpticsError> {
-        let Some(table) = self.table else {
+        let band = self.band_of(b);
+        let Some(table) = self.bands[band].table else {
             return Ok(None);
         };
-        let j = self.angles.len();
+        let j = self.bands[band].angles.len();
         let (batch, i1, i2) = scratch.intensities(15 * j);
         batch.resum_intensities(table, i1, i2)?;
-        self.batched_panel(a, b, scratch).map(Some)
+        self.batched_panel(band, a, b, scratch).map(Some)
     }
 
     /// The panel from its 15 radii's |S1|², |S2|² in `scratch.i1`, `i2` and their coefficients in
     /// `scratch.batch`.
-    fn batched_panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
-        let j = self.angles.len();
-        self.kronrod_panel(a, b, scratch, |scratch, kron, gauss, one| {
+    fn batched_panel(
+        &self,
+        band: usize,
+        a: f64,
+        b: f64,
+        scratch: &mut Scratch,
+    ) -> Result<Panel, OpticsError> {
+        let j = self.bands[band].angles.len();
+        self.kronrod_panel(band, a, b, scratch, |scratch, kron, gauss, one| {
             let mut terms = 0;
             let cs = scratch.batch.coefficients();
             for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
@@ -272,8 +365,10 @@ impl Wavelength<'_> {
 
     /// A panel from its Kronrod and Gauss sums: the error estimate |K15 − G7| of i₁ + i₂ at the
     /// requested angles (carried there by the local interpolation), then of C_ext, C_sca.
+    #[allow(clippy::too_many_arguments)]
     fn finish_panel(
         &self,
+        band: usize,
         a: f64,
         b: f64,
         kron: Vec<f64>,
@@ -281,12 +376,12 @@ impl Wavelength<'_> {
         terms: u64,
         diff: &mut Vec<f64>,
     ) -> Panel {
-        let j = self.angles.len();
+        let j = self.bands[band].angles.len();
         diff.clear();
         diff.extend((0..j).map(|i| kron[i] + kron[j + i] - gauss[i] - gauss[j + i]));
         let mut err = self.vecs.take();
-        err.reserve(self.interp.map_or(j, |i| i.requested) + 2);
-        match self.interp {
+        err.reserve(self.requested + 2);
+        match self.bands[band].interp {
             Some(i) => i.apply_local_abs(diff, &mut err),
             None => err.extend(diff.iter().map(|d| d.abs())),
         }
@@ -298,6 +393,7 @@ impl Wavelength<'_> {
             value: kron,
             err,
             terms,
+            band,
             full: None,
         }
     }
@@ -318,7 +414,7 @@ pub(super) fn evaluate_panels(
                 let scratch = &mut lease.scratch;
                 let mut p = wl.panel(a, b, scratch)?;
                 // Only after a batched panel: `resummed` sums the coefficients the batch holds.
-                if let (Some(sp), Some(_)) = (speculation, wl.table) {
+                if let (Some(sp), Some(_)) = (speculation, wl.bands[p.band].table) {
                     if p.score(sp.allowed) < SPECULATION_SCORE {
                         p.full = sp.full.resummed(a, b, scratch)?.map(Box::new);
                     }

@@ -273,25 +273,36 @@ fn dense_angle_grids_are_interpolated_exactly() {
 }
 
 /// The cost estimate's counted parts follow what the build counts: its radii and its (term × angle ×
-/// radius) units within a factor of 2 of the build's own, for a slice with a proxy stage and
-/// Chebyshev nodes (the service refuses and the CLI shows progress by this estimate, so a model
-/// 10× off, as the one for the pre-batch builder had become, refuses tables it could build), and
-/// for a few angles without either. (Its seconds are those counts at rates measured on this machine:
-/// 1.02 core-s estimated for the glory slice, which builds in 0.9–1.2; 44 for the 41-wavelength one,
-/// which takes about 46; BENCHMARKS.md §2.1. Timings are not asserted here.)
+/// radius) units within a factor of 2 of the build's own, for a slice with a proxy stage, Chebyshev
+/// nodes and size bands, for the full sphere, and for a few angles without them, from small
+/// droplets to large ones (the service refuses and the CLI shows progress by this estimate, so a
+/// model 10× off, as the one for the pre-batch builder had become, refuses tables it could build).
+/// The counts stand for the seconds, which move by 2× with the machine's load: the estimate's
+/// seconds are the counts at rates measured on a quiet machine (BENCHMARKS.md, *How the builder's
+/// cost grows*, compares them with CPU seconds over r_eff 2–50 µm).
 #[test]
 fn estimate_follows_the_build() {
-    let dist = Distribution::gamma_eff(4.0, 0.1)
-        .unwrap()
-        .truncate_default(1e-5)
-        .unwrap();
     let dense: Vec<f64> = (0..301).map(|i| 150.0 + 0.1 * i as f64).collect();
-    for (angles, tol) in [
-        (dense, 1e-3),
-        (vec![175.0, 178.0, 180.0], 1e-3),
-        (vec![150.0, 165.0, 180.0], 1e-2),
-    ] {
-        let req = request(dist.clone(), vec![450.0, 650.0], angles.clone(), tol);
+    let sphere: Vec<f64> = (0..361).map(|i| 0.5 * i as f64).collect();
+    let cases = [
+        (4.0, 0.1, dense.clone(), 1e-3),
+        (4.0, 0.1, vec![175.0, 178.0, 180.0], 1e-3),
+        (4.0, 0.1, vec![150.0, 165.0, 180.0], 1e-2),
+        (4.0, 0.1, sphere, 1e-2),
+        (2.0, 0.1, dense.clone(), 1e-2),
+        (20.0, 0.02, dense, 1e-2),
+    ];
+    for (r_eff, v_eff, angles, tol) in cases {
+        let dist = Distribution::gamma_eff(r_eff, v_eff)
+            .unwrap()
+            .truncate_default(1e-5)
+            .unwrap();
+        let wavelengths = if r_eff > 10.0 {
+            vec![650.0]
+        } else {
+            vec![450.0, 650.0]
+        };
+        let req = request(dist, wavelengths, angles.clone(), tol);
         let est = req.estimate().unwrap();
         let t = build(&req, &|_| {}).unwrap();
         let radii: f64 = t.wavelengths.iter().map(|w| w.radii as f64).sum();
@@ -302,12 +313,53 @@ fn estimate_follows_the_build() {
         ] {
             assert!(
                 (0.5..=2.0).contains(&(e / got)),
-                "{} angles at {tol}: {what} estimated {e:.3e}, counted {got:.3e}",
+                "r_eff {r_eff}, {} angles at {tol}: {what} estimated {e:.3e}, counted {got:.3e}",
                 angles.len()
             );
         }
         // Seconds: the counted parts at the measured rates (well under the 55 ns per term and radius
         // of the scalar coefficients alone).
-        assert!(est.core_seconds > 0.0 && est.core_seconds < 55e-9 * est.radii * 1e3);
+        assert!(est.core_seconds > 0.0 && est.core_seconds < 55e-9 * est.radii * 2e3);
+    }
+}
+
+/// The reported error estimate bounds the true error over the whole range of droplet sizes the
+/// service builds for, r_eff 2–50 µm: at tolerance 1e-2, 121 angles over 150–180° (the integrand is
+/// roughest near 180°; enough angles for the proxy stage and, below the largest droplets, for size
+/// bands on Chebyshev nodes), against a reference at 1e-3 (whose own error its estimate bounds,
+/// checked above against 1e-5).
+#[test]
+fn error_estimate_holds_from_small_to_large_droplets() {
+    let angles: Vec<f64> = (0..121).map(|i| 150.0 + 0.25 * i as f64).collect();
+    for (r_eff, v_eff) in [(2.0, 0.1), (10.0, 0.1), (50.0, 0.02)] {
+        let dist = Distribution::gamma_eff(r_eff, v_eff)
+            .unwrap()
+            .truncate_default(1e-5)
+            .unwrap();
+        let reference = build(
+            &request(dist.clone(), vec![550.0], angles.clone(), 1e-3),
+            &|_| {},
+        )
+        .unwrap();
+        let truth = &reference.wavelengths[0];
+        let t = build(&request(dist, vec![550.0], angles.clone(), 1e-2), &|_| {}).unwrap();
+        let w = &t.wavelengths[0];
+        assert!(
+            w.error_estimate <= 1e-2,
+            "r_eff {r_eff}: estimate {}",
+            w.error_estimate
+        );
+        let worst = w
+            .p11
+            .iter()
+            .zip(&truth.p11)
+            .map(|(a, b)| (a - b).abs() / b)
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= w.error_estimate + truth.error_estimate,
+            "r_eff {r_eff}: true error {worst:e} > estimate {:e} (+ the reference's {:e})",
+            w.error_estimate,
+            truth.error_estimate
+        );
     }
 }
