@@ -148,3 +148,12 @@ def test_the_gil_is_released_while_it_computes():
     assert duration > 0.05, "the computation must take long enough to see"
     gaps = np.diff([span["start"], *inside, span["end"]])
     assert gaps.max() < 0.5 * duration, (gaps.max(), duration)
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import glory._mie
+
+    failed, tried = doctest.testmod(glory._mie, raise_on_error=False)
+    assert tried > 0 and failed == 0
