@@ -113,7 +113,7 @@ pub(super) fn tables(
 /// What a picture's own wavelength grid must be.
 const WAVELENGTHS_ALLOWED: &str = "wavelengths within 380 to 780 nm (START:STOP:COUNT or A,B,C) \
      that sample the visible closely enough for the sunlight to form a white, e.g. 450,550,650 or \
-     380:780:21 (two far apart, such as 400,700, or all of one colour, such as 550,560, do not)";
+     380:780:21 (all of one colour, such as 550,560, or only blue, such as 380:480:5, do not)";
 
 /// Checks that the sunlight sampled on `wavelengths_nm` forms a white, as the renderer's colours
 /// need: they are relative to the sunlight at the fog's top, adapted to D65 by Bradford, which

@@ -377,21 +377,22 @@ mod tests {
 
     #[test]
     fn a_grid_that_cannot_form_a_white_is_refused_before_any_table() {
-        for wl in [
-            "550,560",
-            "550",
-            "440,660",
-            "400,700",
-            "380:780:3",
-            "380:480:5",
-        ] {
+        // (With each sample standing for its grid cell, two far apart such as 440,660 cover
+        // 440–660 nm and form one.)
+        for wl in ["550,560", "550", "380:480:5"] {
             let e = plan(&query(&[("wavelengths_nm", wl)])).unwrap_err();
             assert_eq!(e.pointer, "/wavelengths_nm", "{wl}: {e}");
             assert!(e.message.contains("white"), "{wl}: {e}");
             assert!(e.allowed.as_deref().unwrap().contains("380 to 780"), "{e}");
             assert!(!e.to_string().contains("0000000000"), "{e}");
         }
-        for wl in ["450,550,650", "380:780:21", "400:700:7"] {
+        for wl in [
+            "450,550,650",
+            "380:780:21",
+            "400:700:7",
+            "440,660",
+            "400,700",
+        ] {
             for elevation in ["5", "15", "89.5"] {
                 let q = [("wavelengths_nm", wl), ("sun_elevation_deg", elevation)];
                 assert!(plan(&query(&q)).is_ok(), "{q:?}");

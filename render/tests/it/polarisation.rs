@@ -100,7 +100,7 @@ fn the_polarised_radiance_is_the_tables_formula() {
             let theta = theta_of(v, sun);
             let k = 1.0 + (-v[2]) / sun[2];
             let c2a = cos_2alpha(&s, px, py, psi);
-            for i in 0..3 {
+            for (i, got) in out.iter().enumerate() {
                 let row = i * na..(i + 1) * na;
                 let p11 = interp(&d.angles_deg, &d.p11[row.clone()], theta);
                 let minus_p12: Vec<f64> = d.p11[row.clone()]
@@ -110,7 +110,7 @@ fn the_polarised_radiance_is_the_tables_formula() {
                     .collect();
                 let q = interp(&d.angles_deg, &minus_p12, theta);
                 let want = d.ssa[i] / 4.0 * 0.5 * (p11 - q * c2a) / k;
-                worst = worst.max((out[i] - want).abs() / want);
+                worst = worst.max((got - want).abs() / want);
                 checked += 1;
             }
         }
