@@ -33,7 +33,7 @@ enum Command {
     ///
     /// Example: glory render --preset fog --sun-elevation-deg 15 --distribution gamma:reff_um=10,veff=0.01
     ///          --width 640 --height 480 --fov-deg 40 -o fog.png
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Charts of speed against accuracy of the ways to compute a table, and of where each
     /// approximation holds (PNG, with the data as CSV beside it).
     ///
@@ -342,7 +342,7 @@ pub fn run(cli: Cli) -> Result<String, UsageError> {
         Command::Lut(LutCommand::Build(args)) => run_lut_build(args),
         Command::Lut(LutCommand::Inspect(args)) => run_lut_inspect(args),
         Command::Lut(LutCommand::Fetch(args)) => run_lut_fetch(args),
-        Command::Render(args) => run_render(args),
+        Command::Render(args) => run_render(*args),
         Command::Chart(c) => run_chart(c),
         Command::Plot(args) => run_plot(args),
     }

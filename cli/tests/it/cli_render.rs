@@ -19,6 +19,12 @@ fn glory_render_writes_a_png_of_the_asked_size() {
         "10",
         "--wavelengths-nm",
         "400:700:7",
+        "--tone",
+        "clip",
+        "--white",
+        "d65",
+        "--polariser-deg",
+        "30",
         "-o",
         out.to_str().unwrap(),
     ]);
@@ -40,6 +46,9 @@ fn glory_render_refuses_bad_input_in_one_line_with_exit_code_2() {
         &["render", "--sun-elevation-deg", "-5", "-o", "x.png"],
         &["render", "--width", "ten", "-o", "x.png"],
         &["render", "--bits", "12", "-o", "x.png"],
+        &["render", "--tone", "filmic", "-o", "x.png"],
+        &["render", "--white", "d50", "-o", "x.png"],
+        &["render", "--polariser-deg", "200", "-o", "x.png"],
         &[
             "render",
             "--server",
@@ -62,6 +71,12 @@ fn glory_render_refuses_bad_input_in_one_line_with_exit_code_2() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
         assert!(err.starts_with("glory: "), "{err}");
+        if let Some(flag) = args
+            .iter()
+            .find(|a| ["--tone", "--white", "--polariser-deg"].contains(a))
+        {
+            assert!(err.contains(flag), "{err}");
+        }
         assert!(!std::path::Path::new("x.png").exists());
     }
 }
