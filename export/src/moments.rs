@@ -127,7 +127,7 @@ pub fn export(t: &Table, o: &Options) -> Result<LegendreExport, ExportError> {
                         need = need.max(c);
                         break;
                     }
-                    if m >= limit + TAIL + 1 {
+                    if m > limit + TAIL {
                         resolved = false;
                         need = need.max(limit);
                         break;

@@ -69,7 +69,9 @@ fn angle_grid(t: &Table, o: &Options) -> Result<Vec<f64>, ExportError> {
             (a[0], a[a.len() - 1], n)
         }
     };
-    if !(2..=MAX_WIDTH).contains(&count) || !(first < last) {
+    if !(2..=MAX_WIDTH).contains(&count)
+        || first.partial_cmp(&last) != Some(std::cmp::Ordering::Less)
+    {
         return Err(ExportError(format!(
             "texture angles: {first}:{last}:{count} must be increasing with 2 to {MAX_WIDTH} texels"
         )));
@@ -107,8 +109,8 @@ fn row(t: &Table, o: &Options, angles: &[f64]) -> Result<Vec<[f32; 3]>, ExportEr
     let mut spectrum = vec![0.0; w.len()];
     let mut out = Vec::with_capacity(angles.len());
     for j in 0..angles.len() {
-        for (i, s) in spectrum.iter_mut().enumerate() {
-            *s = sun[i] * resampled[i][j];
+        for ((s, e), r) in spectrum.iter_mut().zip(&sun).zip(&resampled) {
+            *s = e * r[j];
         }
         let c = pipe.linear_srgb(&spectrum)?;
         out.push([c.r as f32, c.g as f32, c.b as f32]);

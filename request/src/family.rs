@@ -98,9 +98,12 @@ pub fn member_spec(f: &FamilySpec, reff: f64, veff: f64) -> TableSpec {
 pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
     let (lo, hi) = f.reff_um;
     let range = format!("{} to {} µm", REFF_RANGE_UM.0, REFF_RANGE_UM.1);
-    if !(lo.is_finite() && hi.is_finite() && lo >= REFF_RANGE_UM.0 && hi <= REFF_RANGE_UM.1)
-        || !(hi > lo * MIN_RATIO)
-    {
+    let inside = lo.is_finite()
+        && hi.is_finite()
+        && lo >= REFF_RANGE_UM.0
+        && hi <= REFF_RANGE_UM.1
+        && hi > lo * MIN_RATIO;
+    if !inside {
         return Err(FieldError::new(
             "/family/reff_um",
             format!(

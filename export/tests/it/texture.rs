@@ -34,7 +34,7 @@ fn texture_round_trips_and_white_stays_white() {
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "half-float round trip {worst:e}");
     let attrs = &img.layer_data.attributes.other;
-    assert!(attrs.keys().any(|k| k.to_string() == "glory_reff_um"));
+    assert!(attrs.keys().any(|k| k == "glory_reff_um"));
 
     // An isotropic scatterer under the sun, relative to the sun as white, is (1, 1, 1).
     let mut iso = b.clone();
