@@ -52,8 +52,19 @@ enum ChartCommand {
     /// against the P11 error in 170–180° and the picture's ΔE2000 (writes PATH and PATH.csv).
     SpeedAccuracy(ChartArgs),
     /// Map each method's single-sphere error in 170–180° over (x, Re m, Im m): where it holds,
-    /// misses its tolerance, is refused or breaks (writes PATH and PATH.csv).
-    Stability(ChartArgs),
+    /// misses its tolerance, is refused or breaks (writes PATH and PATH.csv); and every Lorenz–Mie
+    /// code (this engine and its peers) against the arbitrary-precision oracle over x 1e-6…1e5,
+    /// Re m 0.5…10, Im m 0…10 (writes PATH-codes.png and PATH-codes.csv).
+    Stability(StabilityArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct StabilityArgs {
+    #[command(flatten)]
+    chart: ChartArgs,
+    /// The folder of the oracle's values and the peers' answers (oracle.csv, peers.csv, scatrs.csv).
+    #[arg(long, default_value = "bench/stability")]
+    data: std::path::PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -344,8 +355,21 @@ fn run_chart(c: ChartCommand) -> Result<String, UsageError> {
             (a.out, rows.len())
         }
         ChartCommand::Stability(a) => {
-            let rows = crate::chart::stability(&a.out, a.quick).map_err(UsageError)?;
-            (a.out, rows.len())
+            // The stored data first: a missing folder fails before the long approximations map.
+            let codes = crate::stability_codes::codes_path(&a.chart.out);
+            crate::stability_codes::read_oracle(&a.data).map_err(UsageError)?;
+            let rows = crate::chart::stability(&a.chart.out, a.chart.quick).map_err(UsageError)?;
+            let n = crate::stability_codes::chart(&codes, &a.data)
+                .map_err(UsageError)?
+                .len();
+            return Ok(format!(
+                "{}  {}  {} rows\n{}  {}  {n} rows\n",
+                a.chart.out.display(),
+                crate::chart::csv_path(&a.chart.out).display(),
+                rows.len(),
+                codes.display(),
+                crate::chart::csv_path(&codes).display(),
+            ));
         }
     };
     Ok(format!(

@@ -107,7 +107,16 @@ fn stability_quick_writes_its_csv_and_png() {
     }
     let dir = tmp("stability");
     let png = dir.join("stability.png");
-    let out = glory(&["chart", "stability", "--quick", "-o", png.to_str().unwrap()]);
+    let data = glory_testkit::workspace_root().join("bench/stability");
+    let out = glory(&[
+        "chart",
+        "stability",
+        "--quick",
+        "-o",
+        png.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -141,6 +150,38 @@ fn stability_quick_writes_its_csv_and_png() {
     );
     assert!(vdh.iter().any(|r| r[5] == "ok"));
     decode_png(&png);
+
+    // The codes' map: every code in every cell of the oracle, glory's engine within its bound in
+    // each, every status one of the documented ones, an error exactly where a code answered.
+    let (header, rows) = csv(&dir.join("stability-codes.csv"));
+    assert_eq!(
+        header,
+        [
+            "code", "x", "m_re", "m_im", "error", "quantity", "status", "message"
+        ]
+    );
+    let (_, cells) = glory_cli::stability_codes::read_oracle(&data).unwrap();
+    assert_eq!(
+        rows.len(),
+        glory_cli::stability_codes::CODES.len() * cells.len()
+    );
+    for r in &rows {
+        assert!(
+            ["ok", "nan", "refused", "crash", "timeout", "missing"].contains(&r[6].as_str()),
+            "{r:?}"
+        );
+        assert_eq!(r[4].is_empty(), r[6] != "ok", "{r:?}");
+        if r[0] == "glory" {
+            assert_eq!(r[6], "ok", "{r:?}");
+            let e: f64 = r[4].parse().unwrap();
+            assert!(e <= glory_cli::stability_codes::ENGINE_TOLERANCE, "{r:?}");
+        }
+    }
+    // The peers' known failures are on it: scattnlay's Qext at x = 1e-6 far off.
+    assert!(rows.iter().any(|r| r[0] == "scattnlay"
+        && r[1] == "0.000001"
+        && r[4].parse::<f64>().is_ok_and(|e| e > 1.0)));
+    decode_png(&dir.join("stability-codes.png"));
 }
 
 #[test]

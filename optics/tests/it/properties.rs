@@ -267,3 +267,48 @@ fn index_matched_sphere_is_invisible() {
     assert!(e.qsca < 1e-25 && e.qext < 1e-25, "{e:?}");
     assert_eq!(e.qabs, 0.0);
 }
+
+/// A bound of the domain itself, a value next to it, or anything log-uniform in between.
+fn edge_or_inside(lo: f64, hi: f64, log: bool) -> BoxedStrategy<f64> {
+    let inside = if log {
+        log_uniform(lo.max(1e-300), hi).boxed()
+    } else {
+        (lo..=hi).boxed()
+    };
+    prop_oneof![
+        1 => Just(lo),
+        1 => Just(hi),
+        1 => Just(if lo == 0.0 { f64::from_bits(1) } else { lo * (1.0 + f64::EPSILON) }),
+        1 => Just(hi * (1.0 - f64::EPSILON)),
+        4 => inside,
+    ]
+    .boxed()
+}
+
+proptest! {
+    #![proptest_config(crate::proptest_config(300))]
+
+    /// Anywhere in the declared domain, its bounds and their neighbours included (x = 1e-6 and
+    /// 1e5, Re m = 0.5, 1 and 10, κ = 0, the smallest subnormal and 10): no NaN, no infinity, no
+    /// negative efficiency, |g| ≤ 1, and finite amplitudes.
+    #[test]
+    fn no_nan_inf_or_negative_efficiency_edges_included(
+        x in edge_or_inside(glory_optics::mie::X_MIN, glory_optics::mie::X_MAX, true),
+        re in prop_oneof![3 => edge_or_inside(glory_optics::mie::M_RE_MIN, glory_optics::mie::M_RE_MAX, false), 1 => Just(1.0)],
+        im in edge_or_inside(glory_optics::mie::M_IM_MIN, glory_optics::mie::M_IM_MAX, true),
+    ) {
+        let m = Complex64::new(re, im);
+        let r = mie(x, m, &angles()).unwrap();
+        let e = r.efficiencies;
+        for v in [e.qext, e.qsca, e.qabs, e.qback, e.g] {
+            prop_assert!(v.is_finite(), "x = {x}, m = {m}: {e:?}");
+        }
+        for v in [e.qext, e.qsca, e.qabs, e.qback] {
+            prop_assert!(v >= 0.0, "x = {x}, m = {m}: {e:?}");
+        }
+        prop_assert!((-1.0..=1.0).contains(&e.g), "x = {x}, m = {m}: {e:?}");
+        for s in r.s1.iter().chain(&r.s2) {
+            prop_assert!(s.re.is_finite() && s.im.is_finite(), "x = {x}, m = {m}: {s}");
+        }
+    }
+}
