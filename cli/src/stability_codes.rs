@@ -192,8 +192,15 @@ fn glory_row(cell: &OracleCell, angles: &[f64], set: &AngleSet) -> CodeRow {
     row
 }
 
+/// The oracle's cells and every code's row in each.
+#[derive(Debug, Clone)]
+pub struct CodesMap {
+    pub cells: Vec<OracleCell>,
+    pub rows: Vec<CodeRow>,
+}
+
 /// Every code in every cell, reading the peers' stored answers from `dir`.
-pub fn rows(dir: &Path) -> Result<(Vec<f64>, Vec<OracleCell>, Vec<CodeRow>), String> {
+pub fn rows(dir: &Path) -> Result<CodesMap, String> {
     use rayon::prelude::*;
     let (angles, cells) = read_oracle(dir)?;
     let set = AngleSet::from_degrees(&angles).map_err(|e| e.to_string())?;
@@ -282,12 +289,12 @@ pub fn rows(dir: &Path) -> Result<(Vec<f64>, Vec<OracleCell>, Vec<CodeRow>), Str
             .then(a.m_im.total_cmp(&b.m_im))
             .then(a.x.total_cmp(&b.x))
     });
-    Ok((angles, cells, out))
+    Ok(CodesMap { cells, rows: out })
 }
 
 /// The codes' map for the stability chart at `out_png`: the PNG and the CSV beside it.
 pub fn chart(out_png: &Path, data: &Path) -> Result<Vec<CodeRow>, String> {
-    let (_, cells, rows) = rows(data)?;
+    let CodesMap { cells, rows } = rows(data)?;
     let mut s = String::from("code,x,m_re,m_im,error,quantity,status,message\n");
     for r in &rows {
         let e = r.error.map(|e| format!("{e:.3e}")).unwrap_or_default();

@@ -255,7 +255,10 @@ impl MieCoefficients {
     pub fn efficiencies(&self) -> Efficiencies {
         let x2 = self.x * self.x;
         let qsca = 2.0 * self.sca_sum / x2;
-        let qabs = 2.0 * self.abs_sum / x2;
+        // Each term of the absorption sum is ≥ 0 in exact arithmetic for κ ≥ 0 (choice 4 above); at a
+        // subnormal κ (5e-324) their rounding can still leave the sum at −5e-324, which the
+        // edge-drawing proptest found: a passive sphere's Qabs is never below 0.
+        let qabs = (2.0 * self.abs_sum / x2).max(0.0);
         let (back, gsum) = self
             .sums
             .map_or_else(|| self.back_and_g_sums(), |s| (s.back, s.g));

@@ -75,8 +75,10 @@ pub fn cell_error(
     let names = ["qext", "qsca", "qback", "g"];
     let mut worst = (0.0f64, String::new());
     let mut see = |e: f64, what: String| {
-        if !(e <= worst.0) {
-            worst = (if e.is_nan() { f64::INFINITY } else { e }, what);
+        // A NaN counts as an infinite error.
+        let e = if e.is_nan() { f64::INFINITY } else { e };
+        if e > worst.0 {
+            worst = (e, what);
         }
     };
     for k in 0..4 {
@@ -189,7 +191,7 @@ fn engine_within_tolerance_of_the_oracle_in_every_cell() {
                 if err > worst.0 {
                     worst = (err, line.clone());
                 }
-                if !(err <= ORACLE_TOLERANCE) {
+                if err.is_nan() || err > ORACLE_TOLERANCE {
                     failures.push(line);
                 }
             }
