@@ -3,7 +3,7 @@
 
     nice -n 10 ~/.cache/glory/venv/bin/python bench/stability/generate.py [--workers 2]
 
-Run it again only when the grid below changes (about 15 CPU-minutes with gmpy2 installed,
+Run it again only when the grid below changes (about 12 CPU-minutes with gmpy2 installed,
 most of it in the three cells at x = 1e5). Every
 cell is computed at DIGITS significant digits; the cells of CHECKED are computed again at
 CHECK_DIGITS, and the `agree_digits` column holds −log10 of the largest difference between the
@@ -24,8 +24,8 @@ import oracle  # noqa: E402
 
 DIGITS = 40
 CHECK_DIGITS = 60
-# x: three points per decade from 1e-6 to 1e4 at every m; x = 1e5 (a cell costs several CPU-minutes)
-# at the indices of M_LARGE_X only.
+# x: three points per decade from 1e-6 to 1e4 at every m; x = 1e5 (30–50 CPU-seconds a cell)
+# at the m of M_LARGE_X only.
 XS = [float(f"{10 ** (k / 3):.6g}") for k in range(-18, 13)]
 M_RE = [0.5, 1.0001, 1.01, 1.33, 2.0, 5.0, 10.0]
 M_IM = [0.0, 1e-3, 0.1, 1.0, 10.0]
