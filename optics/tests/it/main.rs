@@ -13,6 +13,7 @@ mod builder_vs_scatrs;
 mod colour;
 mod distribution;
 mod legendre;
+mod oracle;
 mod polydisperse;
 mod properties;
 mod rayleigh;
