@@ -269,6 +269,9 @@ def render(
     tolerance: Optional[float] = None,
     exposure: Union[str, float] = "auto",
     bits: int = 8,
+    tone: Optional[str] = None,
+    white: Optional[str] = None,
+    polariser_deg: Optional[float] = None,
     progress: Progress = None,
     server: Optional[str] = None,
     cache: Union[bool, str, os.PathLike] = True,
@@ -283,7 +286,10 @@ def render(
     ``sun_spectrum`` ``"etr"`` or ``"blackbody"``), the droplets (``distribution``,
     ``visibility_m``), the camera (``width``, ``height``, ``fov_deg``), the table
     (``wavelengths_nm`` within 380–780, ``tolerance``; by default sized to the scene), the
-    ``exposure`` (``"auto"`` or a factor) and ``bits`` (8 or 16) of :attr:`Picture.srgb`.
+    ``exposure`` (``"auto"`` or a factor), ``bits`` (8 or 16) and ``tone`` (``"compress"``, the
+    default hue-preserving highlight compression, or ``"clip"``) of :attr:`Picture.srgb`, the
+    ``white`` (``"sunlight"`` at the fog, the default, or ``"d65"`` daylight, which keeps a low
+    sun's warmth), and ``polariser_deg``, a linear polariser's axis (0–180°, or ``None``).
 
     The light is single scattering in the fog slab (the phase function P11 of the table,
     blurred over the solar disk) plus a multiple-scattering term, the sun reddened by Rayleigh
@@ -304,7 +310,8 @@ def render(
         preset, _number(sun_elevation_deg), _number(sun_azimuth_deg), place, local_time,
         sun_spectrum, distribution, second_distribution, _number(visibility_m),
         None if width is None else int(width), None if height is None else int(height),
-        _number(fov_deg), wl, _number(tolerance), exp, int(bits), progress, server,
+        _number(fov_deg), wl, _number(tolerance), exp, int(bits), tone, white,
+        None if polariser_deg is None else repr(float(polariser_deg)), progress, server,
         use_cache, cache_dir,
     )
     return Picture(*r)

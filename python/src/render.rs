@@ -32,7 +32,8 @@ fn side(name: &str, v: Option<i64>) -> Result<Option<usize>, Failure> {
 #[pyfunction]
 #[pyo3(signature = (preset, sun_elevation_deg, sun_azimuth_deg, place, local_time, sun_spectrum,
                     distribution, second_distribution, visibility_m, width, height, fov_deg,
-                    wavelengths_nm, tolerance, exposure, bits, progress, server, cache, cache_dir))]
+                    wavelengths_nm, tolerance, exposure, bits, tone, white, polariser_deg,
+                    progress, server, cache, cache_dir))]
 #[allow(clippy::too_many_arguments)]
 pub fn render_picture<'py>(
     py: Python<'py>,
@@ -52,6 +53,9 @@ pub fn render_picture<'py>(
     tolerance: Option<f64>,
     exposure: Option<String>,
     bits: Option<u8>,
+    tone: Option<String>,
+    white: Option<String>,
+    polariser_deg: Option<String>,
     progress: Option<Py<PyAny>>,
     server: Option<&str>,
     cache: bool,
@@ -74,6 +78,9 @@ pub fn render_picture<'py>(
         tolerance,
         exposure,
         bits,
+        tone,
+        white,
+        polariser_deg,
     };
     let front = raise(py, tables(server, cache, cache_dir))?;
     let relay = Relay::new(progress);
@@ -108,12 +115,12 @@ pub fn render_picture<'py>(
     let linear: Vec<f32> = img.pixels.iter().flatten().copied().collect();
     let linear = Array3::from_shape_vec((h, w, 3), linear).map_err(shape_err)?;
     let srgb = match p.bits {
-        BitDepth::Eight => Array3::from_shape_vec((h, w, 3), srgb_bytes(&img, BitDepth::Eight))
+        BitDepth::Eight => Array3::from_shape_vec((h, w, 3), srgb_bytes(&img, BitDepth::Eight, p.tone))
             .map_err(shape_err)?
             .into_pyarray(py)
             .into_any(),
         BitDepth::Sixteen => {
-            let v: Vec<u16> = srgb_bytes(&img, BitDepth::Sixteen)
+            let v: Vec<u16> = srgb_bytes(&img, BitDepth::Sixteen, p.tone)
                 .chunks_exact(2)
                 .map(|b| u16::from_be_bytes([b[0], b[1]]))
                 .collect();
