@@ -28,6 +28,7 @@ pub mod droplets;
 #[cfg(feature = "exr")]
 pub mod exr;
 pub mod light;
+pub mod multiple;
 pub mod picture;
 pub mod png;
 pub mod presets;
@@ -150,7 +151,8 @@ pub struct PreparedScene {
     pub to_rgb: colour::ToRgb,
     /// Linear RGB of single scattering with k = 1, on the γ grid of `light.phase`.
     rgb_single: Vec<[f64; 3]>,
-    rgb_multiple: [f64; 3],
+    /// Linear RGB of the multiply scattered light on the grid of `light.multiple`.
+    rgb_multiple: Vec<[f64; 3]>,
     /// The fog's second region: its boundary's normal and offset, and its own preparation.
     second: Option<(Vec3, f64, Box<PreparedScene>)>,
 }
@@ -208,7 +210,15 @@ impl PreparedScene {
                 to_rgb.rgb(&spec)
             })
             .collect();
-        let rgb_multiple = to_rgb.rgb(&light.multiple);
+        let ms = &light.multiple;
+        let rgb_multiple = (0..ms.n_elevation * ms.n_azimuth)
+            .map(|c| {
+                for (i, s) in spec.iter_mut().enumerate() {
+                    *s = ms.grid(i)[c];
+                }
+                to_rgb.rgb(&spec)
+            })
+            .collect();
         Ok(Self {
             light,
             to_rgb,
@@ -229,11 +239,18 @@ impl PreparedScene {
                 return q.pixel(v, scratch);
             }
         }
-        if let light::Ray::Fog { gamma_deg, k, .. } = ray {
+        if let light::Ray::Fog {
+            gamma_deg,
+            k,
+            mu_v,
+            phi_deg,
+            ..
+        } = ray
+        {
             if self.light.is_simple(v, &ray) {
                 let (i, w) = self.light.phase.locate(gamma_deg);
                 let (a, b) = (self.rgb_single[i], self.rgb_single[i + 1]);
-                let m = &self.rgb_multiple;
+                let m = self.light.multiple.interpolate_rgb(&self.rgb_multiple, mu_v, phi_deg);
                 return [0, 1, 2].map(|c| (a[c] + w * (b[c] - a[c])) / k + m[c]);
             }
         }

@@ -21,16 +21,35 @@
 //! the observer's silhouette (`shadow.rs`), integrated numerically only on rays that pass near the
 //! shadow ([`SHADOW_STEPS`] midpoints over the first 12 optical depths of the path).
 //!
-//! ## Multiple scattering (approximate)
-//! The orders above the first are a Lambertian term from the two-stream reflectance of a
-//! non-absorbing slab of optical depth `τ = β D` and asymmetry g, `R = (1−g)τ / (2 + (1−g)τ)`
-//! (Bohren 1987, "Multiple scattering of light and some of its observable consequences",
-//! Am. J. Phys. 55, 524; equation number not checked here; → 1 for a half-space), less that reflectance's own first order,
-//! `R₁ = (1−g)/2 · (1 − e^(−τ))`, and times ϖ: `π L_ms/E = μ_s ϖ max(R − R₁, 0)`. It is the same in
-//! every direction and is not shadowed, so the cloud is bright outside the rings, the shadow is
-//! filled in, and the rings' contrast falls as the fog deepens (R grows towards 1 while L₁ saturates).
-//! What it leaves out: the angular shape of the diffuse light, the glory of second order, the
-//! dependence on μ_s of R, and the light scattered by the air between the eye and the fog.
+//! ## The forward peak (with adding–doubling)
+//! A cloud droplet scatters about half its light within a few degrees of forward. That light goes on
+//! with the sun's beam, and its backscattering makes a second glory on top of the first. As in
+//! Nakajima & Tanaka's TMS correction (JQSRT 40, 51, 1988, eq. 13; DISORT's intensity correction),
+//! the share `f` of the phase function that δ-M takes as unscattered (`multiple.rs`) travels with
+//! the beam: the formula above is used with `β (1 − ϖf)` for `β` and `ϖ/(1 − ϖf)` for `ϖ`, which is
+//! the exact first order for an optically thin slab and the first order plus that second glory in
+//! a deep one (there, `1/(1 − ϖf)` ≈ 1.4–1.7 times the first order alone). Its rings are the table's,
+//! not blurred by the forward peak's width (1–3° for fog drops): an approximation that makes the
+//! second glory's rings a little too sharp. The shadow takes that light away with the beam. With
+//! `MultipleScattering::Off` or `TwoStream`, `f = 0`: the first order alone.
+//!
+//! ## Multiple scattering
+//! The orders above the first, `π L_ms/E (λ, μ_v, φ)`, come from an adding–doubling solution of the
+//! same plane-parallel slab per wavelength (`multiple.rs`: the table's phase function as Legendre
+//! moments, δ-M scaled, less the solution's own first order as in Nakajima & Tanaka's TMS method),
+//! so they depend on the sun's angle μ_s, the view's μ_v and the relative azimuth φ, and the slab's
+//! reflected flux is conserved. They are tabulated once per scene on a grid of the view's elevation
+//! below the fog's top ([`MS_ELEVATION_STEP_DEG`]) and of φ ([`MS_AZIMUTH_STEP_DEG`]) and
+//! interpolated per pixel. Checked against CDISORT per wavelength (`render/tests/it/multiple_vs_disort.rs`).
+//!
+//! The shadow does not shadow them. The silhouette's shadow is a column of fog about as wide as the
+//! observer (0.5 m) and tens of metres long, where the mean free path is 30–100 m: the diffuse light
+//! inside it comes from every side and is the unshadowed slab's but for the light the column itself
+//! would have scattered a second time. A Monte Carlo of the `fog` slab with the shadow column
+//! (`render/tests/shadow_monte_carlo.py`) finds that loss below 1 % of the multiply scattered light
+//! seen along the shadow. The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
+//! diffuse-incidence two-stream albedo `R = (1−g)τ/(2+(1−g)τ)`, Bohren 1987) is kept to compare with:
+//! it does not depend on μ_s and is about half the true fill at a low sun.
 //!
 //! ## The air
 //! The sun is reddened on its way down (`scene.rs`, [`sun_at_fog`]). Above the horizon the sky is a
@@ -42,6 +61,7 @@ use glory_optics::solar::SolarSpectrum;
 use super::RenderError;
 use super::disk::BlurredPhase;
 use super::droplets::Droplets;
+use super::multiple::{self, Slab};
 use super::scene::{Density, MultipleScattering, Scene, SunSpectrum, Vec3};
 use super::shadow::Shadow;
 
@@ -49,6 +69,10 @@ use super::shadow::Shadow;
 pub const SHADOW_STEPS: usize = 128;
 /// Optical depths of the path searched for the shadow.
 const SHADOW_OPTICAL_DEPTH: f64 = 12.0;
+/// Step of the multiple-scattering grid in the view's elevation below the fog's top, degrees.
+pub const MS_ELEVATION_STEP_DEG: f64 = 3.0;
+/// Step of the multiple-scattering grid in relative azimuth, degrees.
+pub const MS_AZIMUTH_STEP_DEG: f64 = 5.0;
 /// Koschmieder's constant ln(1/0.02).
 pub const KOSCHMIEDER: f64 = 3.912;
 
@@ -136,7 +160,187 @@ pub enum Ray {
         t0: f64,
         /// Path length inside the fog, m (may be infinite).
         length: f64,
+        /// μ_v = −v̂·n̂, the cosine of the light's direction to the eye from the fog's normal.
+        mu_v: f64,
+        /// Relative azimuth of the light towards the eye from the sun's beam, degrees (0: away
+        /// from the sun, 180: back towards it), in the fog's plane.
+        phi_deg: f64,
     },
+}
+
+/// The multiply scattered light, π L_ms/E, per wavelength on a grid of the view's elevation below
+/// the fog's top (`k · MS_ELEVATION_STEP_DEG`) and the relative azimuth (`j · MS_AZIMUTH_STEP_DEG`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultipleField {
+    /// Elevation nodes.
+    pub n_elevation: usize,
+    /// Azimuth nodes.
+    pub n_azimuth: usize,
+    /// Values, `[wavelength][elevation][azimuth]`.
+    pub values: Vec<f64>,
+    /// Reflected flux over incident flux per wavelength (all orders, the δ-M solution).
+    pub flux: Vec<f64>,
+}
+
+impl MultipleField {
+    fn locate(&self, mu_v: f64, phi_deg: f64) -> (usize, f64, usize, f64) {
+        let e = mu_v.clamp(0.0, 1.0).asin().to_degrees() / MS_ELEVATION_STEP_DEG;
+        let k = (e as usize).min(self.n_elevation - 2);
+        let p = (phi_deg.clamp(0.0, 180.0)) / MS_AZIMUTH_STEP_DEG;
+        let j = (p as usize).min(self.n_azimuth - 2);
+        (k, (e - k as f64).min(1.0), j, (p - j as f64).min(1.0))
+    }
+
+    /// The four grid cells around (μ_v, φ) and their bilinear weights.
+    pub fn corners(&self, mu_v: f64, phi_deg: f64) -> [(usize, f64); 4] {
+        let (k, we, j, wp) = self.locate(mu_v, phi_deg);
+        let na = self.n_azimuth;
+        [
+            (k * na + j, (1.0 - we) * (1.0 - wp)),
+            (k * na + j + 1, (1.0 - we) * wp),
+            ((k + 1) * na + j, we * (1.0 - wp)),
+            ((k + 1) * na + j + 1, we * wp),
+        ]
+    }
+
+    /// Bilinear interpolation of a grid of RGB values.
+    pub fn interpolate_rgb(&self, g: &[[f64; 3]], mu_v: f64, phi_deg: f64) -> [f64; 3] {
+        let mut o = [0.0; 3];
+        for (c, w) in self.corners(mu_v, phi_deg) {
+            for (x, y) in o.iter_mut().zip(g[c]) {
+                *x += w * y;
+            }
+        }
+        o
+    }
+
+    /// π L_ms/E at wavelength index `i`.
+    pub fn at(&self, i: usize, mu_v: f64, phi_deg: f64) -> f64 {
+        let g = self.grid(i);
+        self.corners(mu_v, phi_deg)
+            .iter()
+            .map(|&(c, w)| w * g[c])
+            .sum()
+    }
+
+    /// The grid of wavelength index `i`.
+    pub fn grid(&self, i: usize) -> &[f64] {
+        let n = self.n_elevation * self.n_azimuth;
+        &self.values[i * n..(i + 1) * n]
+    }
+
+    /// The multiply scattered light of `scene`'s slab per wavelength.
+    fn new(
+        scene: &Scene,
+        d: &Droplets,
+        moments: &[Vec<f64>],
+        beta: &[f64],
+        depth: f64,
+        mu_s: f64,
+    ) -> Result<Self, RenderError> {
+        use rayon::prelude::*;
+        let n_elevation = (90.0 / MS_ELEVATION_STEP_DEG).round() as usize + 1;
+        let n_azimuth = (180.0 / MS_AZIMUTH_STEP_DEG).round() as usize + 1;
+        let nw = d.wavelengths_nm.len();
+        let cells = n_elevation * n_azimuth;
+        let view_mu: Vec<f64> = (0..n_elevation)
+            .map(|k| {
+                (k as f64 * MS_ELEVATION_STEP_DEG)
+                    .max(0.25)
+                    .to_radians()
+                    .sin()
+            })
+            .collect();
+        match scene.multiple_scattering {
+            MultipleScattering::Off => Ok(Self {
+                n_elevation,
+                n_azimuth,
+                values: vec![0.0; nw * cells],
+                flux: vec![0.0; nw],
+            }),
+            MultipleScattering::TwoStream => {
+                let mut values = Vec::with_capacity(nw * cells);
+                let mut flux = Vec::with_capacity(nw);
+                for i in 0..nw {
+                    let b = (1.0 - d.g[i]) / 2.0;
+                    let tau = beta[i] * depth;
+                    let (r, r1) = if tau.is_finite() {
+                        (
+                            2.0 * b * tau / (2.0 + 2.0 * b * tau),
+                            b * (1.0 - (-tau).exp()),
+                        )
+                    } else {
+                        (1.0, b)
+                    };
+                    values.extend(std::iter::repeat_n(
+                        mu_s * d.ssa[i] * (r - r1).max(0.0),
+                        cells,
+                    ));
+                    flux.push(d.ssa[i] * r);
+                }
+                Ok(Self {
+                    n_elevation,
+                    n_azimuth,
+                    values,
+                    flux,
+                })
+            }
+            MultipleScattering::AddingDoubling => {
+                let solved: Vec<(Vec<f64>, f64)> = (0..nw)
+                    .into_par_iter()
+                    .map(|i| {
+                        let slab = Slab {
+                            tau: beta[i] * depth,
+                            ssa: d.ssa[i],
+                            moments: moments[i].clone(),
+                        };
+                        let r = multiple::reflect(&slab, mu_s, &view_mu)?;
+                        let mut g = Vec::with_capacity(cells);
+                        for k in 0..n_elevation {
+                            for j in 0..n_azimuth {
+                                let phi = (j as f64 * MS_AZIMUTH_STEP_DEG).to_radians();
+                                g.push(r.at(k, phi).max(0.0));
+                            }
+                        }
+                        Ok((g, r.flux))
+                    })
+                    .collect::<Result<_, RenderError>>()?;
+                let mut values = Vec::with_capacity(nw * cells);
+                let mut flux = Vec::with_capacity(nw);
+                for (g, f) in solved {
+                    values.extend(g);
+                    flux.push(f);
+                }
+                Ok(Self {
+                    n_elevation,
+                    n_azimuth,
+                    values,
+                    flux,
+                })
+            }
+        }
+    }
+}
+
+/// Whether the table covers the whole sphere (what multiple scattering needs).
+pub fn covers_sphere(d: &Droplets) -> bool {
+    let a = &d.angles_deg;
+    a[0] <= 1e-6 && a[a.len() - 1] >= 180.0 - 1e-6
+}
+
+/// The Legendre moments χ₀..χ_{l_max} of each wavelength's phase function: from the table when it
+/// covers the sphere, else Henyey–Greenstein's `g^l` from its asymmetry parameter.
+pub fn phase_moments(d: &Droplets, l_max: usize) -> Vec<Vec<f64>> {
+    let na = d.angles_deg.len();
+    (0..d.wavelengths_nm.len())
+        .map(|i| {
+            if covers_sphere(d) {
+                multiple::legendre_moments(&d.angles_deg, &d.p11[i * na..(i + 1) * na], l_max)
+            } else {
+                (0..=l_max).map(|l| d.g[i].powi(l as i32)).collect()
+            }
+        })
+        .collect()
 }
 
 /// The per-wavelength constants of a scene and the geometry of its rays.
@@ -148,10 +352,12 @@ pub struct Light {
     pub sun_at_fog: Vec<f64>,
     /// β_ext per wavelength, m⁻¹.
     pub beta: Vec<f64>,
-    /// ϖ/4 per wavelength: π L₁/E = (ϖ/4) P̄ G.
+    /// ϖ/(4(1 − ϖf)) per wavelength: π L₁/E = amp P̄ G (f = 0 but with adding–doubling).
     pub amp: Vec<f64>,
-    /// π L_ms/E per wavelength.
-    pub multiple: Vec<f64>,
+    /// The extinction the sun's beam and the first order go by, (1 − ϖf) β_ext, m⁻¹.
+    pub beta_beam: Vec<f64>,
+    /// π L_ms/E per wavelength, view elevation and azimuth.
+    pub multiple: MultipleField,
     /// Rayleigh optical depth above the eye per wavelength, and the depolarisation ρ.
     sky_tau: Vec<f64>,
     sky_rho: Vec<f64>,
@@ -196,28 +402,31 @@ impl Light {
             }
         };
         let beta: Vec<f64> = d.cext_um2.iter().map(|c| n_cm3 * c * 1e-6).collect();
-        let amp: Vec<f64> = d.ssa.iter().map(|s| s / 4.0).collect();
+        let n_mom = 2 * multiple::STREAMS_PER_HEMISPHERE;
+        let moments = match scene.multiple_scattering {
+            MultipleScattering::AddingDoubling => phase_moments(d, n_mom),
+            _ => Vec::new(),
+        };
+        // The forward peak's share f that δ-M takes as unscattered, 0 without adding–doubling.
+        let peak: Vec<f64> = (0..w.len())
+            .map(|i| moments.get(i).map_or(0.0, |m| m[n_mom].clamp(0.0, 0.99)))
+            .collect();
+        let amp: Vec<f64> = d
+            .ssa
+            .iter()
+            .zip(&peak)
+            .map(|(s, f)| s / (4.0 * (1.0 - s * f)))
+            .collect();
+        let beta_beam: Vec<f64> = beta
+            .iter()
+            .zip(&d.ssa)
+            .zip(&peak)
+            .map(|((b, s), f)| b * (1.0 - s * f))
+            .collect();
         let normal = scene.fog_normal();
         let mu_s = dot(scene.sun_direction(), normal);
         let depth = scene.fog.depth_m;
-        let multiple = (0..w.len())
-            .map(|i| match scene.multiple_scattering {
-                MultipleScattering::Off => 0.0,
-                MultipleScattering::TwoStream => {
-                    let b = (1.0 - d.g[i]) / 2.0;
-                    let tau = beta[i] * depth;
-                    let (r, r1) = if tau.is_finite() {
-                        (
-                            2.0 * b * tau / (2.0 + 2.0 * b * tau),
-                            b * (1.0 - (-tau).exp()),
-                        )
-                    } else {
-                        (1.0, b)
-                    };
-                    mu_s * d.ssa[i] * (r - r1).max(0.0)
-                }
-            })
-            .collect();
+        let multiple = MultipleField::new(scene, d, &moments, &beta, depth, mu_s)?;
         let z = scene.observer.altitude_m;
         let sky_tau = w
             .iter()
@@ -253,12 +462,13 @@ impl Light {
                 scene.sun.angular_diameter_deg,
             )
         });
-        let beta_min = beta.iter().cloned().fold(f64::INFINITY, f64::min);
+        let beta_min = beta_beam.iter().cloned().fold(f64::INFINITY, f64::min);
         Ok(Self {
             wavelengths_nm: w.clone(),
             sun_at_fog,
             beta,
             amp,
+            beta_beam,
             multiple,
             sky_tau,
             sky_rho,
@@ -283,11 +493,28 @@ impl Light {
                 elevation_deg: v[2].clamp(-1.0, 1.0).asin().to_degrees(),
             };
         }
+        // The azimuth in the fog's plane between the light going to the eye (−v̂) and the beam
+        // (−ŝ).
+        let n = self.normal;
+        let u = [-v[0] - mu_v * n[0], -v[1] - mu_v * n[1], -v[2] - mu_v * n[2]];
+        let b = [
+            -self.sun[0] + self.mu_s * n[0],
+            -self.sun[1] + self.mu_s * n[1],
+            -self.sun[2] + self.mu_s * n[2],
+        ];
+        let nu = dot(u, u).sqrt() * dot(b, b).sqrt();
+        let phi_deg = if nu > 1e-12 {
+            (dot(u, b) / nu).clamp(-1.0, 1.0).acos().to_degrees()
+        } else {
+            0.0
+        };
         Ray::Fog {
             gamma_deg: (-cos_sv).clamp(-1.0, 1.0).acos().to_degrees(),
             k: 1.0 + mu_v / self.mu_s,
             t0: self.h / mu_v,
             length: self.depth / mu_v,
+            mu_v,
+            phi_deg,
         }
     }
 
@@ -301,6 +528,7 @@ impl Light {
                 length,
                 t0,
                 gamma_deg,
+                ..
             } => (-self.beta_min * length * k).exp() < 1e-9 && !self.may_shadow(v, t0, gamma_deg),
         }
     }
@@ -339,6 +567,8 @@ impl Light {
                 k,
                 t0,
                 length,
+                mu_v,
+                phi_deg,
             } => {
                 let (kk, w) = self.phase.locate(gamma_deg);
                 let n = self.phase.n;
@@ -361,7 +591,7 @@ impl Light {
                 for (i, o) in out.iter_mut().enumerate() {
                     let row = &self.phase.values[i * n..(i + 1) * n];
                     let p = row[kk] + w * (row[kk + 1] - row[kk]);
-                    let b = self.beta[i];
+                    let b = self.beta_beam[i];
                     let mut g = if length.is_finite() {
                         -(-b * length * k).exp_m1() / k
                     } else {
@@ -376,7 +606,7 @@ impl Light {
                         }
                         g -= b * acc * ds;
                     }
-                    *o = self.amp[i] * p * g.max(0.0) + self.multiple[i];
+                    *o = self.amp[i] * p * g.max(0.0) + self.multiple.at(i, mu_v, phi_deg);
                 }
             }
         }

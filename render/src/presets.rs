@@ -148,7 +148,7 @@ pub fn fog() -> Scene {
             height: 480,
         },
         exposure: Exposure::default(),
-        multiple_scattering: MultipleScattering::TwoStream,
+        multiple_scattering: MultipleScattering::AddingDoubling,
     }
 }
 

@@ -204,8 +204,12 @@ impl Default for Exposure {
 pub enum MultipleScattering {
     /// Single scattering only.
     Off,
-    /// A Lambertian diffuse term from the two-stream reflectance of the slab, less its first order.
+    /// A Lambertian diffuse term from the two-stream reflectance of the slab, less its first order,
+    /// the same for every sun and view: kept to compare with; about half the true fill at a low sun.
     TwoStream,
+    /// Adding–doubling per wavelength from the table's phase function, δ-M scaled, less its own
+    /// first order (`multiple.rs`): depends on the sun's and the view's angles, conserves energy.
+    AddingDoubling,
 }
 
 /// Everything the renderer needs besides the droplet table.

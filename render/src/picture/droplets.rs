@@ -174,13 +174,25 @@ fn lowest_angle(scene: &Scene) -> f64 {
     (180.0 - scene.max_gamma_deg() - scene.sun.angular_diameter_deg / 2.0 - 0.1).max(0.0)
 }
 
-/// A uniform grid from the scene's lowest angle to 180° at a step of at most `step_deg`.
+/// The whole sphere, which the multiple scattering needs (`multiple.rs`), coarse where only the
+/// phase function's Legendre moments are taken from it, then uniform from the scene's lowest angle
+/// to 180° at a step of at most `step_deg` (the rings).
 fn angle_grid(scene: &Scene, step_deg: f64) -> Vec<f64> {
-    let lo = lowest_angle(scene);
+    sphere_angles(lowest_angle(scene), step_deg)
+}
+
+/// The whole sphere: 0–10° every 0.1° (the diffraction peak, ≥ 6 nodes across its central lobe
+/// for drops up to 20 µm), 10–30° every 0.5°, then every 1° up to `dense_from_deg`, and from there
+/// uniform to 180° at a step of at most `step_deg`.
+pub fn sphere_angles(dense_from_deg: f64, step_deg: f64) -> Vec<f64> {
+    let lo = dense_from_deg.clamp(0.0, 180.0);
+    let mut a: Vec<f64> = (0..100).map(|k| k as f64 * 0.1).collect();
+    a.extend((0..40).map(|k| 10.0 + k as f64 * 0.5));
+    a.extend((30..180).map(|k| k as f64));
+    a.retain(|&x| x < lo - 1e-9);
     let n = ((180.0 - lo) / step_deg).ceil().max(1.0) as usize;
-    (0..=n)
-        .map(|k| 180.0 - (n - k) as f64 * (180.0 - lo) / n as f64)
-        .collect()
+    a.extend((0..=n).map(|k| 180.0 - (n - k) as f64 * (180.0 - lo) / n as f64));
+    a
 }
 
 /// Default colour accuracy of a picture against one from the full table: mean CIEDE2000 over
@@ -233,8 +245,10 @@ pub fn scene_sized(scene: &Scene, delta_e_target: f64, r_max_um: f64) -> TableSi
         .min(ring / 8.0)
         .clamp(0.01, 0.25);
     let angles_deg = angle_grid(scene, step);
+    let lo = lowest_angle(scene);
     let angle_step_deg = angles_deg
         .windows(2)
+        .filter(|w| w[0] >= lo - 1e-9)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max);
     let (count, tolerance) = if delta_e_target >= 1.0 {

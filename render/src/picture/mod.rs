@@ -32,7 +32,7 @@ mod camera;
 mod droplets;
 mod sun;
 
-pub use droplets::{DEFAULT_DELTA_E_TARGET, TableSizing, angles_for, scene_sized};
+pub use droplets::{DEFAULT_DELTA_E_TARGET, TableSizing, angles_for, scene_sized, sphere_angles};
 
 /// A picture request as people write it: the CLI's flags or the query string of
 /// `GET /v1/render.png`, every field optional (the preset fills in the rest).

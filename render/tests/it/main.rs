@@ -1,6 +1,7 @@
 //! The renderer's integration tests: one test binary, one module per subject.
 
 mod colour_science;
+mod multiple_vs_disort;
 mod render;
 mod render_output;
 mod render_presets;
