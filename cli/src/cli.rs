@@ -648,12 +648,14 @@ fn run_render(a: RenderArgs) -> Result<String, UsageError> {
         bits: Some(a.bits),
     };
     let plan = glory_render::picture::plan(&spec).map_err(flag_error)?;
-    let table = get_table(&tables, &plan.table)?.table;
-    let second = match &plan.second_table {
-        Some(spec) => Some(get_table(&tables, spec)?.table),
-        None => None,
-    };
-    let img = glory_render::picture::render_image(&plan, &table, second.as_ref(), &|_| {})
+    let all = plan
+        .tables()
+        .into_iter()
+        .map(|spec| Ok(get_table(&tables, spec)?.table))
+        .collect::<Result<Vec<_>, UsageError>>()?;
+    let table = &all[0];
+    let refs: Vec<&glory_format::Table> = all.iter().collect();
+    let img = glory_render::picture::render_image(&plan, &refs, &|_| {})
         .map_err(|e| UsageError(e.0))?;
     let bytes = if exr {
         glory_render::exr::exr_bytes(&img)

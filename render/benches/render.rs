@@ -1,6 +1,7 @@
 //! A 1024 × 768 picture of the `fog` preset from a prebuilt table (the table is computed once,
-//! outside the timing): the whole `render` (disk blur, spectra, pixels, exposure), and the pixels
-//! alone from a prepared scene.
+//! outside the timing): the whole `render` (disk blur, spectra, multiple scattering, pixels,
+//! exposure), the same with the older two-stream fill (the peer: what the adding–doubling costs),
+//! the pixels alone from a prepared scene, and the multiple-scattering solve alone.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glory_render::{self as render, Droplets, PreparedScene, presets};
@@ -26,6 +27,14 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("fog_1024x768_from_table", |b| {
         b.iter(|| render::render(&scene, &d, &|_| {}).unwrap())
+    });
+    let mut two_stream = scene.clone();
+    two_stream.multiple_scattering = glory_render::scene::MultipleScattering::TwoStream;
+    g.bench_function("fog_1024x768_two_stream_fill", |b| {
+        b.iter(|| render::render(&two_stream, &d, &|_| {}).unwrap())
+    });
+    g.bench_function("multiple_scattering_41_wavelengths", |b| {
+        b.iter(|| glory_render::light::Light::new(&scene, &d).unwrap())
     });
     let prepared = PreparedScene::new(&scene, &d).unwrap();
     g.bench_function("fog_1024x768_pixels_only", |b| {

@@ -30,9 +30,9 @@ fn main() {
             let prepared = glory_request::prepare(t).expect("a valid table");
             glory_request::build(&prepared, &|_| {}).expect("the table")
         };
-        let t1 = build(&p.table);
-        let t2 = p.second_table.as_ref().map(build);
-        render_image(&p, &t1, t2.as_ref(), &|_| {}).expect("the picture")
+        let all: Vec<glory_format::Table> = p.tables().into_iter().map(build).collect();
+        let refs: Vec<&glory_format::Table> = all.iter().collect();
+        render_image(&p, &refs, &|_| {}).expect("the picture")
     };
     let coarse = render("380:780:41", None);
     let fine = render("380:780:81", Some(coarse.exposure_scale));

@@ -22,6 +22,40 @@ pub struct Droplets {
     pub ssa: Vec<f64>,
     /// Asymmetry parameter ⟨cos θ⟩ per wavelength.
     pub g: Vec<f64>,
+    /// The whole phase function, as Legendre moments, from a coarser table of the same droplets
+    /// over the whole sphere ([`Droplets::with_sphere`]), for the multiple scattering when this
+    /// table is a slice.
+    pub sphere: Option<SphereMoments>,
+}
+
+/// Legendre moments χ₀..χ_L of P11 (χ₀ = 1) on a wavelength grid of their own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SphereMoments {
+    /// Wavelengths, nm, increasing.
+    pub wavelengths_nm: Vec<f64>,
+    /// `moments[i][l]`.
+    pub moments: Vec<Vec<f64>>,
+}
+
+impl SphereMoments {
+    /// The moments at `wavelength_nm`, linear in wavelength between the grid's (clamped at its ends).
+    pub fn at(&self, wavelength_nm: f64) -> Vec<f64> {
+        let w = &self.wavelengths_nm;
+        let n = w.len();
+        if n == 1 || wavelength_nm <= w[0] {
+            return self.moments[0].clone();
+        }
+        if wavelength_nm >= w[n - 1] {
+            return self.moments[n - 1].clone();
+        }
+        let k = w.partition_point(|&x| x <= wavelength_nm).clamp(1, n - 1);
+        let t = (wavelength_nm - w[k - 1]) / (w[k] - w[k - 1]);
+        self.moments[k - 1]
+            .iter()
+            .zip(&self.moments[k])
+            .map(|(a, b)| a + t * (b - a))
+            .collect()
+    }
 }
 
 impl Droplets {
@@ -34,9 +68,37 @@ impl Droplets {
             cext_um2: t.cext_um2.clone(),
             ssa: t.ssa.clone(),
             g: t.g.clone(),
+            sphere: None,
         };
         d.validate()?;
         Ok(d)
+    }
+
+    /// These droplets with the whole phase function taken from `sphere`, a table of the same
+    /// droplets whose angles cover 0–180° (coarser in angle, wavelength and tolerance: only its
+    /// first Legendre moments are used, by the multiple scattering).
+    pub fn with_sphere(mut self, sphere: &Droplets) -> Result<Self, RenderError> {
+        if !crate::light::covers_sphere(sphere) {
+            return Err(RenderError(
+                "the multiple-scattering table must cover scattering angles 0–180°".into(),
+            ));
+        }
+        let l_max = 2 * crate::multiple::STREAMS_PER_HEMISPHERE;
+        let na = sphere.angles_deg.len();
+        let moments = (0..sphere.wavelengths_nm.len())
+            .map(|i| {
+                crate::multiple::legendre_moments(
+                    &sphere.angles_deg,
+                    &sphere.p11[i * na..(i + 1) * na],
+                    l_max,
+                )
+            })
+            .collect();
+        self.sphere = Some(SphereMoments {
+            wavelengths_nm: sphere.wavelengths_nm.clone(),
+            moments,
+        });
+        Ok(self)
     }
 
     /// A wavelength-independent scatterer: the same P11 at every angle and wavelength, the same
@@ -56,6 +118,7 @@ impl Droplets {
             cext_um2: vec![cext_um2; n],
             ssa: vec![1.0; n],
             g: vec![g; n],
+            sphere: None,
         }
     }
 

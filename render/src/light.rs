@@ -329,13 +329,17 @@ pub fn covers_sphere(d: &Droplets) -> bool {
 }
 
 /// The Legendre moments χ₀..χ_{l_max} of each wavelength's phase function: from the table when it
-/// covers the sphere, else Henyey–Greenstein's `g^l` from its asymmetry parameter.
+/// covers the sphere, else from its whole-sphere moments ([`Droplets::with_sphere`], interpolated
+/// in wavelength), else Henyey–Greenstein's `g^l` from its asymmetry parameter (an approximation
+/// for direct callers with a slice alone; pictures always carry the sphere).
 pub fn phase_moments(d: &Droplets, l_max: usize) -> Vec<Vec<f64>> {
     let na = d.angles_deg.len();
     (0..d.wavelengths_nm.len())
         .map(|i| {
             if covers_sphere(d) {
                 multiple::legendre_moments(&d.angles_deg, &d.p11[i * na..(i + 1) * na], l_max)
+            } else if let Some(s) = d.sphere.as_ref().filter(|s| s.moments[0].len() > l_max) {
+                s.at(d.wavelengths_nm[i])[..=l_max].to_vec()
             } else {
                 (0..=l_max).map(|l| d.g[i].powi(l as i32)).collect()
             }

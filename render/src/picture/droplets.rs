@@ -14,6 +14,8 @@ use crate::presets::Preset;
 pub(super) struct PictureTables {
     pub table: TableSpec,
     pub second_table: Option<TableSpec>,
+    /// Each region's whole-sphere table for the multiple scattering ([`sphere_table`]).
+    pub sphere_tables: Vec<TableSpec>,
     pub distribution: String,
     pub second_distribution: Option<String>,
     pub wavelengths_nm: Vec<f64>,
@@ -100,14 +102,53 @@ pub(super) fn tables(
         distribution: StrOr::Str(d.clone()),
         ..table.clone()
     });
+    let sphere_tables = std::iter::once(&distribution)
+        .chain(second_distribution.as_ref())
+        .map(|d| sphere_table(d))
+        .collect();
     Ok(PictureTables {
         table,
         second_table,
+        sphere_tables,
         distribution,
         second_distribution,
         wavelengths_nm,
         tolerance,
     })
+}
+
+/// Wavelengths of the whole-sphere table, nm: the multiple scattering changes slowly with the
+/// wavelength, and its moments are interpolated in between.
+pub const SPHERE_WAVELENGTHS_NM: &str = "380:780:6";
+/// Relative accuracy of the whole-sphere table: its Legendre moments up to order 16 are integrals
+/// over the sphere, where the quadrature's errors at single angles average out
+/// (`render/tests/it/multiple_vs_disort.rs` renders from it against DISORT given exact moments).
+pub const SPHERE_TOLERANCE: f64 = 0.1;
+
+/// The whole-sphere table of a distribution for the multiple scattering (`multiple.rs`): its
+/// [`sphere_angles`], [`SPHERE_WAVELENGTHS_NM`] and [`SPHERE_TOLERANCE`]. It costs about a sixth of
+/// the scene's ring table (BENCHMARKS.md, the renderer's section); a full-sphere ring table would
+/// cost three times the ring table.
+pub fn sphere_table(distribution: &str) -> TableSpec {
+    TableSpec {
+        distribution: StrOr::Str(distribution.to_owned()),
+        wavelengths_nm: StrOr::Str(SPHERE_WAVELENGTHS_NM.into()),
+        angles_deg: StrOr::Value(sphere_angles()),
+        index: StrOr::Str("water".into()),
+        temperature_c: None,
+        medium_index: None,
+        tolerance: Some(SPHERE_TOLERANCE),
+        precision: None,
+    }
+}
+
+/// The whole sphere, coarse: 0–10° every 0.1° (the diffraction peak, ≥ 6 nodes across its central
+/// lobe for drops up to 20 µm), 10–30° every 0.5°, then every 1° to 180°: 291 angles.
+pub fn sphere_angles() -> Vec<f64> {
+    let mut a: Vec<f64> = (0..100).map(|k| k as f64 * 0.1).collect();
+    a.extend((0..40).map(|k| 10.0 + k as f64 * 0.5));
+    a.extend((30..=180).map(|k| k as f64));
+    a
 }
 
 /// What a picture's own wavelength grid must be.
@@ -174,25 +215,13 @@ fn lowest_angle(scene: &Scene) -> f64 {
     (180.0 - scene.max_gamma_deg() - scene.sun.angular_diameter_deg / 2.0 - 0.1).max(0.0)
 }
 
-/// The whole sphere, which the multiple scattering needs (`multiple.rs`), coarse where only the
-/// phase function's Legendre moments are taken from it, then uniform from the scene's lowest angle
-/// to 180° at a step of at most `step_deg` (the rings).
+/// A uniform grid from the scene's lowest angle to 180° at a step of at most `step_deg`.
 fn angle_grid(scene: &Scene, step_deg: f64) -> Vec<f64> {
-    sphere_angles(lowest_angle(scene), step_deg)
-}
-
-/// The whole sphere: 0–10° every 0.1° (the diffraction peak, ≥ 6 nodes across its central lobe
-/// for drops up to 20 µm), 10–30° every 0.5°, then every 1° up to `dense_from_deg`, and from there
-/// uniform to 180° at a step of at most `step_deg`.
-pub fn sphere_angles(dense_from_deg: f64, step_deg: f64) -> Vec<f64> {
-    let lo = dense_from_deg.clamp(0.0, 180.0);
-    let mut a: Vec<f64> = (0..100).map(|k| k as f64 * 0.1).collect();
-    a.extend((0..40).map(|k| 10.0 + k as f64 * 0.5));
-    a.extend((30..180).map(|k| k as f64));
-    a.retain(|&x| x < lo - 1e-9);
+    let lo = lowest_angle(scene);
     let n = ((180.0 - lo) / step_deg).ceil().max(1.0) as usize;
-    a.extend((0..=n).map(|k| 180.0 - (n - k) as f64 * (180.0 - lo) / n as f64));
-    a
+    (0..=n)
+        .map(|k| 180.0 - (n - k) as f64 * (180.0 - lo) / n as f64)
+        .collect()
 }
 
 /// Default colour accuracy of a picture against one from the full table: mean CIEDE2000 over
@@ -245,10 +274,8 @@ pub fn scene_sized(scene: &Scene, delta_e_target: f64, r_max_um: f64) -> TableSi
         .min(ring / 8.0)
         .clamp(0.01, 0.25);
     let angles_deg = angle_grid(scene, step);
-    let lo = lowest_angle(scene);
     let angle_step_deg = angles_deg
         .windows(2)
-        .filter(|w| w[0] >= lo - 1e-9)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max);
     let (count, tolerance) = if delta_e_target >= 1.0 {

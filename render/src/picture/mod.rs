@@ -32,7 +32,10 @@ mod camera;
 mod droplets;
 mod sun;
 
-pub use droplets::{DEFAULT_DELTA_E_TARGET, TableSizing, angles_for, scene_sized, sphere_angles};
+pub use droplets::{
+    DEFAULT_DELTA_E_TARGET, SPHERE_TOLERANCE, SPHERE_WAVELENGTHS_NM, TableSizing, angles_for,
+    scene_sized, sphere_angles, sphere_table,
+};
 
 /// A picture request as people write it: the CLI's flags or the query string of
 /// `GET /v1/render.png`, every field optional (the preset fills in the rest).
@@ -94,6 +97,8 @@ pub struct PicturePlan {
     pub table: TableSpec,
     /// The second region's table (same wavelengths and angles), when the fog has two regions.
     pub second_table: Option<TableSpec>,
+    /// Each region's whole-sphere table, coarse, for the multiple scattering (first region's first).
+    pub sphere_tables: Vec<TableSpec>,
     pub bits: BitDepth,
     /// Every parameter, defaults filled in (for [`PicturePlan::canonical_query`]).
     resolved: Resolved,
@@ -110,10 +115,12 @@ struct Resolved {
 }
 
 impl PicturePlan {
-    /// Every table the picture needs, the first region's first.
+    /// Every table the picture needs, in the order [`render_image`] takes them: the first region's,
+    /// the second region's (if any), then the regions' whole-sphere tables in the same order.
     pub fn tables(&self) -> Vec<&TableSpec> {
         std::iter::once(&self.table)
             .chain(self.second_table.as_ref())
+            .chain(&self.sphere_tables)
             .collect()
     }
 
@@ -220,6 +227,7 @@ pub fn plan(spec: &PictureSpec) -> Result<PicturePlan, FieldError> {
         scene,
         table: t.table,
         second_table: t.second_table,
+        sphere_tables: t.sphere_tables,
         bits,
         resolved: Resolved {
             distribution: t.distribution,
@@ -232,38 +240,43 @@ pub fn plan(spec: &PictureSpec) -> Result<PicturePlan, FieldError> {
     })
 }
 
-/// Render a planned picture with its table and encode it as PNG (a plan with a
-/// [`PicturePlan::second_table`] needs [`render_png_with`]).
-#[cfg(feature = "png")]
-pub fn render_png(
-    plan: &PicturePlan,
-    table: &glory_format::Table,
-    progress: &(dyn Fn(f64) + Sync),
-) -> Result<Vec<u8>, crate::RenderError> {
-    render_png_with(plan, table, None, progress)
-}
-
-/// Render a planned picture with its tables (the second region's when the plan has one).
+/// Render a planned picture with its tables, given in the order of [`PicturePlan::tables`].
 pub fn render_image(
     plan: &PicturePlan,
-    table: &glory_format::Table,
-    second: Option<&glory_format::Table>,
+    tables: &[&glory_format::Table],
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<crate::Image, crate::RenderError> {
-    let droplets = crate::Droplets::from_table(table)?;
-    let second = second.map(crate::Droplets::from_table).transpose()?;
+    let want = plan.tables().len();
+    if tables.len() != want {
+        let what = if plan.second_table.is_some() {
+            "the first region's, the second region's, and each region's whole-sphere table"
+        } else {
+            "the ring table and the whole-sphere table"
+        };
+        return Err(crate::RenderError(format!(
+            "the picture needs {want} tables ({what}), got {}",
+            tables.len()
+        )));
+    }
+    let regions = 1 + usize::from(plan.second_table.is_some());
+    let region = |k: usize| -> Result<crate::Droplets, crate::RenderError> {
+        crate::Droplets::from_table(tables[k])?
+            .with_sphere(&crate::Droplets::from_table(tables[regions + k])?)
+    };
+    let droplets = region(0)?;
+    let second = (regions == 2).then(|| region(1)).transpose()?;
     crate::render_regions(&plan.scene, &droplets, second.as_ref(), progress)
 }
 
-/// Render a planned picture with its tables and encode it as PNG.
+/// Render a planned picture with its tables (in the order of [`PicturePlan::tables`]) and encode
+/// it as PNG.
 #[cfg(feature = "png")]
 pub fn render_png_with(
     plan: &PicturePlan,
-    table: &glory_format::Table,
-    second: Option<&glory_format::Table>,
+    tables: &[&glory_format::Table],
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Vec<u8>, crate::RenderError> {
-    let img = render_image(plan, table, second, progress)?;
+    let img = render_image(plan, tables, progress)?;
     let mut out = Vec::new();
     crate::png::write_png(&img, plan.bits, &mut out)?;
     Ok(out)

@@ -13,36 +13,50 @@
 
 use glory_render::light::{Light, Ray, phase_moments};
 use glory_render::scene::{Density, MultipleScattering};
+use glory_render::picture::{sphere_angles, sphere_table};
 use glory_render::{Droplets, Pinhole, presets};
 use glory_request::{StrOr, TableSpec};
 use serde_json::json;
 
-/// The full sphere, coarse, with the backscatter slice dense (what picture tables carry).
-fn sphere_angles() -> Vec<f64> {
-    glory_render::picture::sphere_angles(150.0, 0.1)
-}
-
-fn fog_droplets() -> Droplets {
+fn table(wavelengths: &str, angles: Vec<f64>, tolerance: f64) -> Droplets {
     let spec = TableSpec {
         distribution: StrOr::Str("gamma:reff_um=10,veff=0.01".into()),
-        wavelengths_nm: StrOr::Str("450,550,650".into()),
-        angles_deg: StrOr::Value(sphere_angles()),
+        wavelengths_nm: StrOr::Str(wavelengths.into()),
+        angles_deg: StrOr::Value(angles),
         index: StrOr::Str("water".into()),
         temperature_c: None,
         medium_index: None,
-        tolerance: Some(0.05),
+        tolerance: Some(tolerance),
         precision: None,
     };
     let p = glory_request::prepare(&spec).unwrap();
     Droplets::from_table(&glory_request::build(&p, &|_| {}).unwrap()).unwrap()
 }
 
+/// What a picture of the `fog` preset's droplets gets: the ring slice (here 150–180° at 0.05°,
+/// tolerance 0.03) with its whole-sphere moments from the picture's coarse sphere table
+/// (`picture::sphere_table`); and, for DISORT, the same droplets over the whole sphere at
+/// tolerance 0.01 (0.1° steps near forward, 0.05° from 150°), at the three wavelengths.
+fn fog_droplets() -> (Droplets, Droplets) {
+    let slice: Vec<f64> = (0..=600).map(|k| 150.0 + 0.05 * k as f64).collect();
+    let coarse = {
+        let p = glory_request::prepare(&sphere_table("gamma:reff_um=10,veff=0.01")).unwrap();
+        Droplets::from_table(&glory_request::build(&p, &|_| {}).unwrap()).unwrap()
+    };
+    let mine = table("450,550,650", slice.clone(), 0.03)
+        .with_sphere(&coarse)
+        .unwrap();
+    let mut full: Vec<f64> = sphere_angles().into_iter().filter(|&a| a < 150.0).collect();
+    full.extend(slice);
+    (mine, table("450,550,650", full, 0.01))
+}
+
 struct Case {
     tau: f64,
     elevation: f64,
     light: Light,
-    /// (μ_v, φ, the renderer's π L/E per wavelength) per view.
-    views: Vec<(f64, f64, Vec<f64>)>,
+    /// (μ_v, φ, the renderer's π L/E per wavelength, γ) per view.
+    views: Vec<(f64, f64, Vec<f64>, f64)>,
 }
 
 fn cases(d: &Droplets, fill: MultipleScattering) -> Vec<Case> {
@@ -74,14 +88,20 @@ fn cases(d: &Droplets, fill: MultipleScattering) -> Vec<Case> {
                 (63.5, 47.5),
             ] {
                 let v = cam.ray(x, y);
-                if let Ray::Fog { mu_v, phi_deg, .. } = light.ray(v) {
+                if let Ray::Fog {
+                    mu_v,
+                    phi_deg,
+                    gamma_deg,
+                    ..
+                } = light.ray(v)
+                {
                     // Grazing views (within 2° of the fog's top) are the sky's edge.
                     if mu_v < 2f64.to_radians().sin() {
                         continue;
                     }
                     let mut spectrum = vec![0.0; d.wavelengths_nm.len()];
                     light.spectrum(v, &mut spectrum);
-                    views.push((mu_v, phi_deg, spectrum));
+                    views.push((mu_v, phi_deg, spectrum, gamma_deg));
                 }
             }
             out.push(Case {
@@ -95,10 +115,17 @@ fn cases(d: &Droplets, fill: MultipleScattering) -> Vec<Case> {
     out
 }
 
-/// Largest relative errors (radiance, flux) of a fill against DISORT, printing each case.
-fn compare(d: &Droplets, fill: MultipleScattering, python: &std::path::Path) -> (f64, f64) {
+/// Largest relative errors (radiance away from the antisolar point, radiance at it, flux) of a
+/// fill from the droplets `d` against DISORT given the phase function of `reference`, printing
+/// each case. The antisolar point is where the observer's shadow falls in a picture.
+fn compare(
+    d: &Droplets,
+    reference: &Droplets,
+    fill: MultipleScattering,
+    python: &std::path::Path,
+) -> (f64, f64, f64) {
     let cs = cases(d, fill);
-    let moments = phase_moments(d, 64);
+    let moments = phase_moments(reference, 64);
     let nw = d.wavelengths_nm.len();
     let na = d.angles_deg.len();
     let mut req = Vec::new();
@@ -109,7 +136,7 @@ fn compare(d: &Droplets, fill: MultipleScattering, python: &std::path::Path) -> 
                 "ssa": d.ssa[i],
                 "moments": moments[i],
                 "mu0": c.elevation.to_radians().sin(),
-                "views": c.views.iter().map(|(m, p, _)| [*m, *p]).collect::<Vec<_>>(),
+                "views": c.views.iter().map(|(m, p, _, _)| [*m, *p]).collect::<Vec<_>>(),
                 "angles_deg": d.angles_deg,
                 "p11": &d.p11[i * na..(i + 1) * na],
             }));
@@ -123,7 +150,7 @@ fn compare(d: &Droplets, fill: MultipleScattering, python: &std::path::Path) -> 
     assert_eq!(run.status, Some(0), "{}\n{}", run.stdout, run.stderr);
     let doc: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     let res = doc["cases"].as_array().unwrap();
-    let (mut worst, mut worst_flux) = (0.0f64, 0.0f64);
+    let (mut worst, mut centre, mut worst_flux) = (0.0f64, 0.0f64, 0.0f64);
     for (ci, c) in cs.iter().enumerate() {
         for i in 0..nw {
             let r = &res[ci * nw + i];
@@ -138,17 +165,24 @@ fn compare(d: &Droplets, fill: MultipleScattering, python: &std::path::Path) -> 
                 flux
             );
             worst_flux = worst_flux.max((c.light.multiple.flux[i] / flux - 1.0).abs());
-            for (k, (_, _, spectrum)) in c.views.iter().enumerate() {
+            for (k, (_, _, spectrum, gamma)) in c.views.iter().enumerate() {
                 let (mine, theirs) = (spectrum[i], total[k]);
-                let e = mine / theirs - 1.0;
-                worst = worst.max(e.abs());
+                let e = (mine / theirs - 1.0).abs();
+                if *gamma < 1.0 {
+                    centre = centre.max(e);
+                } else {
+                    worst = worst.max(e);
+                }
                 line += &format!(" {mine:.4}/{theirs:.4}");
             }
             eprintln!("{line}");
         }
     }
-    eprintln!("{fill:?}: worst radiance error {worst:.4}, worst flux error {worst_flux:.4}");
-    (worst, worst_flux)
+    eprintln!(
+        "{fill:?}: worst radiance error {worst:.4} (at the antisolar point {centre:.4}), \
+         worst flux error {worst_flux:.4}"
+    );
+    (worst, centre, worst_flux)
 }
 
 #[test]
@@ -156,10 +190,15 @@ fn the_multiply_scattered_light_matches_disort_per_wavelength_and_the_two_stream
     let Some(python) = glory_testkit::python(&["nanodisort", "numpy"]) else {
         return;
     };
-    let d = fog_droplets();
-    let (radiance, flux) = compare(&d, MultipleScattering::AddingDoubling, &python);
+    let (d, reference) = fog_droplets();
+    let (radiance, centre, flux) =
+        compare(&d, &reference, MultipleScattering::AddingDoubling, &python);
     assert!(radiance < 0.03, "radiance off DISORT by {radiance}");
+    // At the antisolar point the forward peak's second glory is largest, and the share δ-M gives
+    // it depends on the number of streams (16 here, 32 in DISORT): 3.5 % (0.0 % against DISORT at
+    // 16 streams).
+    assert!(centre < 0.05, "radiance at the antisolar point off DISORT by {centre}");
     assert!(flux < 0.01, "reflected flux off DISORT by {flux}");
-    let (old, old_flux) = compare(&d, MultipleScattering::TwoStream, &python);
+    let (old, _, old_flux) = compare(&d, &reference, MultipleScattering::TwoStream, &python);
     assert!(old > 0.3 && old_flux > 0.1, "{old} {old_flux}");
 }

@@ -29,9 +29,9 @@ fn every_preset_renders() {
         };
         let p = plan(&spec).unwrap_or_else(|e| panic!("{}: {e}", preset.name));
         assert_eq!(p.second_table.is_some(), p.scene.fog.second.is_some());
-        let t1 = build(&p.table);
-        let t2 = p.second_table.as_ref().map(build);
-        let img = render_image(&p, &t1, t2.as_ref(), &|_| {})
+        let all: Vec<glory_format::Table> = p.tables().into_iter().map(build).collect();
+        let tables: Vec<&glory_format::Table> = all.iter().collect();
+        let img = render_image(&p, &tables, &|_| {})
             .unwrap_or_else(|e| panic!("{}: {e}", preset.name));
         assert_eq!((img.width, img.height), (24, 18));
         let lum: Vec<f64> = img.pixels.iter().map(|&c| lum(c)).collect();
@@ -46,7 +46,7 @@ fn every_preset_renders() {
             preset.name
         );
         // The PNG too.
-        let png = glory_render::picture::render_png_with(&p, &t1, t2.as_ref(), &|_| {}).unwrap();
+        let png = glory_render::picture::render_png_with(&p, &tables, &|_| {}).unwrap();
         assert_eq!(&png[1..4], b"PNG");
         assert!(
             p.canonical_query()
@@ -68,7 +68,7 @@ fn a_two_region_plan_needs_its_second_table() {
     })
     .unwrap();
     let t = build(&p.table);
-    let e = glory_render::picture::render_png(&p, &t, &|_| {}).unwrap_err();
+    let e = glory_render::picture::render_png_with(&p, &[&t], &|_| {}).unwrap_err();
     assert!(e.0.contains("second region"), "{e}");
     assert!(
         p.canonical_query()

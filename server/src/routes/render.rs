@@ -149,8 +149,8 @@ async fn render(
     let _permit = state.render_permits().acquire_owned().await;
     let started = Instant::now();
     let result = tokio::task::spawn_blocking(move || {
-        let second = entries.get(1).map(|e| &e.table);
-        picture::render_png_with(&plan, &entries[0].table, second, &|_| {})
+        let tables: Vec<&glory_format::Table> = entries.iter().map(|e| &e.table).collect();
+        picture::render_png_with(&plan, &tables, &|_| {})
     })
     .await;
     let seconds = started.elapsed().as_secs_f64();
