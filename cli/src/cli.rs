@@ -655,8 +655,8 @@ fn run_render(a: RenderArgs) -> Result<String, UsageError> {
         .collect::<Result<Vec<_>, UsageError>>()?;
     let table = &all[0];
     let refs: Vec<&glory_format::Table> = all.iter().collect();
-    let img = glory_render::picture::render_image(&plan, &refs, &|_| {})
-        .map_err(|e| UsageError(e.0))?;
+    let img =
+        glory_render::picture::render_image(&plan, &refs, &|_| {}).map_err(|e| UsageError(e.0))?;
     let bytes = if exr {
         glory_render::exr::exr_bytes(&img)
     } else {

@@ -250,7 +250,10 @@ impl PreparedScene {
             if self.light.is_simple(v, &ray) {
                 let (i, w) = self.light.phase.locate(gamma_deg);
                 let (a, b) = (self.rgb_single[i], self.rgb_single[i + 1]);
-                let m = self.light.multiple.interpolate_rgb(&self.rgb_multiple, mu_v, phi_deg);
+                let m = self
+                    .light
+                    .multiple
+                    .interpolate_rgb(&self.rgb_multiple, mu_v, phi_deg);
                 return [0, 1, 2].map(|c| (a[c] + w * (b[c] - a[c])) / k + m[c]);
             }
         }

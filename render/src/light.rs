@@ -45,9 +45,10 @@
 //! The shadow does not shadow them. The silhouette's shadow is a column of fog about as wide as the
 //! observer (0.5 m) and tens of metres long, where the mean free path is 30–100 m: the diffuse light
 //! inside it comes from every side and is the unshadowed slab's but for the light the column itself
-//! would have scattered a second time. A Monte Carlo of the `fog` slab with the shadow column
-//! (`render/tests/shadow_monte_carlo.py`) finds that loss below 1 % of the multiply scattered light
-//! seen along the shadow. The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
+//! would have scattered again. What the column does take away is the sunlight and, with it, the
+//! forward peak's share `f` that travels with the beam (above), whose backscatter is the second
+//! glory: the renderer shadows both. Mitsuba 3's volumetric path tracer, which shadows every order,
+//! checks this decision on the `fog` preset inside and outside the shadow (`bench/mitsuba/`). The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
 //! diffuse-incidence two-stream albedo `R = (1−g)τ/(2+(1−g)τ)`, Bohren 1987) is kept to compare with:
 //! it does not depend on μ_s and is about half the true fill at a low sun.
 //!
@@ -71,6 +72,9 @@ pub const SHADOW_STEPS: usize = 128;
 const SHADOW_OPTICAL_DEPTH: f64 = 12.0;
 /// Step of the multiple-scattering grid in the view's elevation below the fog's top, degrees.
 pub const MS_ELEVATION_STEP_DEG: f64 = 3.0;
+/// How many of the table's wavelengths the multiple scattering is solved at (spread evenly,
+/// interpolated linearly in between: 50 nm apart on 380–780 nm).
+pub const MS_WAVELENGTHS: usize = 9;
 /// Step of the multiple-scattering grid in relative azimuth, degrees.
 pub const MS_AZIMUTH_STEP_DEG: f64 = 5.0;
 /// Koschmieder's constant ln(1/0.02).
@@ -261,9 +265,9 @@ impl MultipleField {
             MultipleScattering::TwoStream => {
                 let mut values = Vec::with_capacity(nw * cells);
                 let mut flux = Vec::with_capacity(nw);
-                for i in 0..nw {
-                    let b = (1.0 - d.g[i]) / 2.0;
-                    let tau = beta[i] * depth;
+                for ((g, b_ext), ssa) in d.g.iter().zip(beta).zip(&d.ssa) {
+                    let b = (1.0 - g) / 2.0;
+                    let tau = b_ext * depth;
                     let (r, r1) = if tau.is_finite() {
                         (
                             2.0 * b * tau / (2.0 + 2.0 * b * tau),
@@ -272,11 +276,8 @@ impl MultipleField {
                     } else {
                         (1.0, b)
                     };
-                    values.extend(std::iter::repeat_n(
-                        mu_s * d.ssa[i] * (r - r1).max(0.0),
-                        cells,
-                    ));
-                    flux.push(d.ssa[i] * r);
+                    values.extend(std::iter::repeat_n(mu_s * ssa * (r - r1).max(0.0), cells));
+                    flux.push(ssa * r);
                 }
                 Ok(Self {
                     n_elevation,
@@ -286,30 +287,59 @@ impl MultipleField {
                 })
             }
             MultipleScattering::AddingDoubling => {
-                let solved: Vec<(Vec<f64>, f64)> = (0..nw)
-                    .into_par_iter()
-                    .map(|i| {
+                // Only the elevations the camera sees (with a node's margin), and only at
+                // MS_WAVELENGTHS of the table's wavelengths, interpolated linearly in between:
+                // the multiply scattered light changes slowly with both.
+                let (lo, hi) = view_elevations(scene);
+                let k_lo = ((lo / MS_ELEVATION_STEP_DEG).floor() as usize).saturating_sub(1);
+                let k_hi = ((hi / MS_ELEVATION_STEP_DEG).ceil() as usize + 1).min(n_elevation - 1);
+                let rows = &view_mu[k_lo..=k_hi];
+                let nodes: Vec<usize> = if nw <= MS_WAVELENGTHS {
+                    (0..nw).collect()
+                } else {
+                    let mut v: Vec<usize> = (0..MS_WAVELENGTHS)
+                        .map(|k| {
+                            ((k * (nw - 1)) as f64 / (MS_WAVELENGTHS - 1) as f64).round() as usize
+                        })
+                        .collect();
+                    v.dedup();
+                    v
+                };
+                let solved: Vec<(Vec<f64>, f64)> = nodes
+                    .par_iter()
+                    .map(|&i| {
                         let slab = Slab {
                             tau: beta[i] * depth,
                             ssa: d.ssa[i],
                             moments: moments[i].clone(),
                         };
-                        let r = multiple::reflect(&slab, mu_s, &view_mu)?;
+                        let r = multiple::reflect(&slab, mu_s, rows)?;
                         let mut g = Vec::with_capacity(cells);
                         for k in 0..n_elevation {
+                            let kk = k.clamp(k_lo, k_hi) - k_lo;
                             for j in 0..n_azimuth {
                                 let phi = (j as f64 * MS_AZIMUTH_STEP_DEG).to_radians();
-                                g.push(r.at(k, phi).max(0.0));
+                                g.push(r.at(kk, phi).max(0.0));
                             }
                         }
                         Ok((g, r.flux))
                     })
                     .collect::<Result<_, RenderError>>()?;
+                let w = &d.wavelengths_nm;
                 let mut values = Vec::with_capacity(nw * cells);
                 let mut flux = Vec::with_capacity(nw);
-                for (g, f) in solved {
-                    values.extend(g);
-                    flux.push(f);
+                for i in 0..nw {
+                    // The nodes on either side of wavelength i.
+                    let b = nodes.partition_point(|&n| n < i).min(nodes.len() - 1);
+                    let a = if nodes[b] == i || b == 0 { b } else { b - 1 };
+                    let t = if nodes[a] == nodes[b] {
+                        0.0
+                    } else {
+                        (w[i] - w[nodes[a]]) / (w[nodes[b]] - w[nodes[a]])
+                    };
+                    let (ga, gb) = (&solved[a].0, &solved[b].0);
+                    values.extend(ga.iter().zip(gb).map(|(x, y)| x + t * (y - x)));
+                    flux.push(solved[a].1 + t * (solved[b].1 - solved[a].1));
                 }
                 Ok(Self {
                     n_elevation,
@@ -320,6 +350,25 @@ impl MultipleField {
             }
         }
     }
+}
+
+/// The range of view elevations below the fog's top, degrees (0–90), over a 17 × 13 grid of the
+/// camera's rays that include its edges and corners.
+fn view_elevations(scene: &Scene) -> (f64, f64) {
+    let cam = crate::Pinhole::new(scene);
+    let n = scene.fog_normal();
+    let (w, h) = (scene.camera.width as f64, scene.camera.height as f64);
+    let (mut lo, mut hi) = (90.0f64, 0.0f64);
+    for a in 0..=16 {
+        for b in 0..=12 {
+            let v = cam.ray(w * a as f64 / 16.0, h * b as f64 / 12.0);
+            let mu = -dot(v, n);
+            let e = mu.clamp(0.0, 1.0).asin().to_degrees();
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+    }
+    (lo, hi.max(lo))
 }
 
 /// Whether the table covers the whole sphere (what multiple scattering needs).
@@ -500,7 +549,11 @@ impl Light {
         // The azimuth in the fog's plane between the light going to the eye (−v̂) and the beam
         // (−ŝ).
         let n = self.normal;
-        let u = [-v[0] - mu_v * n[0], -v[1] - mu_v * n[1], -v[2] - mu_v * n[2]];
+        let u = [
+            -v[0] - mu_v * n[0],
+            -v[1] - mu_v * n[1],
+            -v[2] - mu_v * n[2],
+        ];
         let b = [
             -self.sun[0] + self.mu_s * n[0],
             -self.sun[1] + self.mu_s * n[1],

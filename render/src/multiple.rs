@@ -255,10 +255,7 @@ pub fn reflect(slab: &Slab, mu0: f64, view_mu: &[f64]) -> Result<Reflection, Ren
             .map(|k| {
                 let i = n + k;
                 let ui = mu[i];
-                let ss = em * w / 4.0
-                    * pm(&lrows[i], &lam0, true)
-                    * mu0
-                    / (ui + mu0)
+                let ss = em * w / 4.0 * pm(&lrows[i], &lam0, true) * mu0 / (ui + mu0)
                     * -(-tau * (1.0 / ui + 1.0 / mu0)).exp_m1();
                 rho[i] - ss
             })
@@ -322,7 +319,8 @@ fn double(
         }
         for i in n..rows {
             for k in 0..n {
-                y[i * n + k] = x[i * n + k] + (0..n).map(|j| rr[i * n + j] * y[j * n + k]).sum::<f64>();
+                y[i * n + k] =
+                    x[i * n + k] + (0..n).map(|j| rr[i * n + j] * y[j * n + k]).sum::<f64>();
             }
         }
         y
@@ -374,10 +372,10 @@ fn double(
     let r2 = ttimes(&y);
     let z = gamma_op(&tt);
     let t2 = ttimes(&z);
-    for i in 0..rows * n {
-        r[i] += r2[i];
-        t[i] = t2[i];
+    for (x, y) in r.iter_mut().zip(&r2) {
+        *x += y;
     }
+    t.copy_from_slice(&t2);
     for k in 0..n {
         t[k * n + k] -= ee[k] * ee[k];
     }
@@ -395,7 +393,7 @@ fn invert(n: usize, mut a: Vec<f64>) -> Result<Vec<f64>, RenderError> {
             .max_by(|&x, &y| a[x * n + c].abs().total_cmp(&a[y * n + c].abs()))
             .unwrap_or(c);
         let piv = a[p * n + c];
-        if !(piv.abs() > 1e-300) || !piv.is_finite() {
+        if piv.is_nan() || piv.abs() <= 1e-300 || !piv.is_finite() {
             return Err(RenderError(
                 "multiple scattering: a singular doubling matrix".into(),
             ));
@@ -430,7 +428,9 @@ mod tests {
     use super::*;
 
     fn hg(g: f64) -> Vec<f64> {
-        (0..=2 * STREAMS_PER_HEMISPHERE + 1).map(|l| g.powi(l as i32)).collect()
+        (0..=2 * STREAMS_PER_HEMISPHERE + 1)
+            .map(|l| g.powi(l as i32))
+            .collect()
     }
 
     #[test]

@@ -12,8 +12,8 @@
 //! line, and fails under `GLORY_REQUIRE_ALL=1`.
 
 use glory_render::light::{Light, Ray, phase_moments};
-use glory_render::scene::{Density, MultipleScattering};
 use glory_render::picture::{sphere_angles, sphere_table};
+use glory_render::scene::{Density, MultipleScattering};
 use glory_render::{Droplets, Pinhole, presets};
 use glory_request::{StrOr, TableSpec};
 use serde_json::json;
@@ -130,11 +130,11 @@ fn compare(
     let na = d.angles_deg.len();
     let mut req = Vec::new();
     for c in &cs {
-        for i in 0..nw {
+        for (i, chi) in moments.iter().enumerate() {
             req.push(json!({
                 "tau": c.light.beta[i] * 400.0,
                 "ssa": d.ssa[i],
-                "moments": moments[i],
+                "moments": chi,
                 "mu0": c.elevation.to_radians().sin(),
                 "views": c.views.iter().map(|(m, p, _, _)| [*m, *p]).collect::<Vec<_>>(),
                 "angles_deg": d.angles_deg,
@@ -146,7 +146,8 @@ fn compare(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/it/disort_reference.py"
     ));
-    let run = glory_testkit::run_python_json(python, script, &json!({"nstr": 32, "cases": req}), &[]);
+    let run =
+        glory_testkit::run_python_json(python, script, &json!({"nstr": 32, "cases": req}), &[]);
     assert_eq!(run.status, Some(0), "{}\n{}", run.stdout, run.stderr);
     let doc: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     let res = doc["cases"].as_array().unwrap();
@@ -158,11 +159,7 @@ fn compare(
             let flux = r["flux"].as_f64().unwrap();
             let mut line = format!(
                 "{fill:?} τ550 {:>4} sun {:>2}° λ {:>3}: flux {:.4} vs DISORT {:.4}; πL/E",
-                c.tau,
-                c.elevation,
-                d.wavelengths_nm[i],
-                c.light.multiple.flux[i],
-                flux
+                c.tau, c.elevation, d.wavelengths_nm[i], c.light.multiple.flux[i], flux
             );
             worst_flux = worst_flux.max((c.light.multiple.flux[i] / flux - 1.0).abs());
             for (k, (_, _, spectrum, gamma)) in c.views.iter().enumerate() {
@@ -197,7 +194,10 @@ fn the_multiply_scattered_light_matches_disort_per_wavelength_and_the_two_stream
     // At the antisolar point the forward peak's second glory is largest, and the share δ-M gives
     // it depends on the number of streams (16 here, 32 in DISORT): 3.5 % (0.0 % against DISORT at
     // 16 streams).
-    assert!(centre < 0.05, "radiance at the antisolar point off DISORT by {centre}");
+    assert!(
+        centre < 0.05,
+        "radiance at the antisolar point off DISORT by {centre}"
+    );
     assert!(flux < 0.01, "reflected flux off DISORT by {flux}");
     let (old, _, old_flux) = compare(&d, &reference, MultipleScattering::TwoStream, &python);
     assert!(old > 0.3 && old_flux > 0.1, "{old} {old_flux}");

@@ -31,8 +31,8 @@ fn every_preset_renders() {
         assert_eq!(p.second_table.is_some(), p.scene.fog.second.is_some());
         let all: Vec<glory_format::Table> = p.tables().into_iter().map(build).collect();
         let tables: Vec<&glory_format::Table> = all.iter().collect();
-        let img = render_image(&p, &tables, &|_| {})
-            .unwrap_or_else(|e| panic!("{}: {e}", preset.name));
+        let img =
+            render_image(&p, &tables, &|_| {}).unwrap_or_else(|e| panic!("{}: {e}", preset.name));
         assert_eq!((img.width, img.height), (24, 18));
         let lum: Vec<f64> = img.pixels.iter().map(|&c| lum(c)).collect();
         assert!(
