@@ -30,8 +30,8 @@
 //! the exact first order for an optically thin slab and the first order plus that second glory in
 //! a deep one (there, `1/(1 − ϖf)` ≈ 1.4–1.7 times the first order alone). Its rings are the table's,
 //! not blurred by the forward peak's width (1–3° for fog drops): an approximation that makes the
-//! second glory's rings a little too sharp. The shadow takes that light away with the beam. With
-//! `MultipleScattering::Off` or `TwoStream`, `f = 0`: the first order alone.
+//! second glory's rings a little too sharp. With `MultipleScattering::Off` or `TwoStream`, `f = 0`:
+//! the first order alone.
 //!
 //! ## Multiple scattering
 //! The orders above the first, `π L_ms/E (λ, μ_v, φ)`, come from an adding–doubling solution of the
@@ -42,13 +42,17 @@
 //! below the fog's top ([`MS_ELEVATION_STEP_DEG`]) and of φ ([`MS_AZIMUTH_STEP_DEG`]) and
 //! interpolated per pixel. Checked against CDISORT per wavelength (`render/tests/it/multiple_vs_disort.rs`).
 //!
-//! The shadow does not shadow them. The silhouette's shadow is a column of fog about as wide as the
-//! observer (0.5 m) and tens of metres long, where the mean free path is 30–100 m: the diffuse light
-//! inside it comes from every side and is the unshadowed slab's but for the light the column itself
-//! would have scattered again. What the column does take away is the sunlight and, with it, the
-//! forward peak's share `f` that travels with the beam (above), whose backscatter is the second
-//! glory: the renderer shadows both. Mitsuba 3's volumetric path tracer, which shadows every order,
-//! checks this decision on the `fog` preset inside and outside the shadow (`bench/mitsuba/`). The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
+//! ## The shadow
+//! The shadow takes the first order alone: the formula's `f(s)` term is the exact first order's
+//! (`β`, `ϖ/4`), and neither the forward peak's second glory nor the rest of the multiply scattered
+//! light is shadowed. The silhouette's shadow is a column of fog about as wide as the observer
+//! (0.5 m) where the mean free path is 30–100 m: the diffuse light inside it comes from every side,
+//! and even the light diffracted forward by 1–2° reaches a point of the column from fog outside it
+//! within ~10 m. A backward Monte Carlo along the antisolar ray of the `fog` preset, every order
+//! shadowed (`bench/shadow/shadow_mc.py`, a point sun, whose umbra never ends: the strongest case),
+//! finds the shadow takes 0.080 of π L/E = 0.263 from the first order and 0.009 more from all
+//! the others (5 % of theirs); shadowing the forward peak's share with the beam would have taken
+//! 0.147. So the renderer's shadow is about 10 % too shallow at its centre, and right elsewhere. The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
 //! diffuse-incidence two-stream albedo `R = (1−g)τ/(2+(1−g)τ)`, Bohren 1987) is kept to compare with:
 //! it does not depend on μ_s and is about half the true fill at a low sun.
 //!
@@ -409,6 +413,8 @@ pub struct Light {
     pub amp: Vec<f64>,
     /// The extinction the sun's beam and the first order go by, (1 − ϖf) β_ext, m⁻¹.
     pub beta_beam: Vec<f64>,
+    /// ϖ/4 per wavelength: the first order alone, which the shadow takes.
+    amp_first: Vec<f64>,
     /// π L_ms/E per wavelength, view elevation and azimuth.
     pub multiple: MultipleField,
     /// Rayleigh optical depth above the eye per wavelength, and the depolarisation ρ.
@@ -424,6 +430,7 @@ pub struct Light {
     h: f64,
     depth: f64,
     beta_min: f64,
+    beta_ext_min: f64,
 }
 
 fn dot(a: Vec3, b: Vec3) -> f64 {
@@ -516,6 +523,8 @@ impl Light {
             )
         });
         let beta_min = beta_beam.iter().cloned().fold(f64::INFINITY, f64::min);
+        let beta_ext_min = beta.iter().cloned().fold(f64::INFINITY, f64::min);
+        let amp_first = d.ssa.iter().map(|s| s / 4.0).collect();
         Ok(Self {
             wavelengths_nm: w.clone(),
             sun_at_fog,
@@ -533,6 +542,8 @@ impl Light {
             h: scene.fog.top_below_eye_m * normal[2],
             depth,
             beta_min,
+            beta_ext_min,
+            amp_first,
         })
     }
 
@@ -631,7 +642,7 @@ impl Light {
                 let n = self.phase.n;
                 // The shadow's f(s) at midpoints, wavelength-independent.
                 let mut fs = [0.0f64; SHADOW_STEPS];
-                let s_end = (SHADOW_OPTICAL_DEPTH / (self.beta_min * k)).min(length);
+                let s_end = (SHADOW_OPTICAL_DEPTH / (self.beta_ext_min * k)).min(length);
                 let ds = s_end / SHADOW_STEPS as f64;
                 let shadowed = match &self.shadow {
                     Some(sh) if self.may_shadow(v, t0, gamma_deg) => {
@@ -649,21 +660,24 @@ impl Light {
                     let row = &self.phase.values[i * n..(i + 1) * n];
                     let p = row[kk] + w * (row[kk + 1] - row[kk]);
                     let b = self.beta_beam[i];
-                    let mut g = if length.is_finite() {
+                    let g = if length.is_finite() {
                         -(-b * length * k).exp_m1() / k
                     } else {
                         1.0 / k
                     };
+                    let mut first = self.amp[i] * p * g;
                     if shadowed {
+                        // The shadow takes the first order alone (module doc).
+                        let bt = self.beta[i];
                         let mut acc = 0.0;
                         for (j, f) in fs.iter().enumerate() {
                             if *f > 0.0 {
-                                acc += f * (-b * k * (j as f64 + 0.5) * ds).exp();
+                                acc += f * (-bt * k * (j as f64 + 0.5) * ds).exp();
                             }
                         }
-                        g -= b * acc * ds;
+                        first -= self.amp_first[i] * p * bt * acc * ds;
                     }
-                    *o = self.amp[i] * p * g.max(0.0) + self.multiple.at(i, mu_v, phi_deg);
+                    *o = first.max(0.0) + self.multiple.at(i, mu_v, phi_deg);
                 }
             }
         }

@@ -43,7 +43,8 @@ async fn a_two_region_preset_renders_from_both_of_its_tables() {
     let (w, h, _) = decode_png(&r.bytes().await.unwrap());
     assert_eq!((w, h), (64, 48));
     let m = s.metrics().await;
-    assert_eq!(metric(&m, "glory_tables_computed_total"), 2.0);
+    // Each region's ring table and its whole-sphere table for the multiple scattering.
+    assert_eq!(metric(&m, "glory_tables_computed_total"), 4.0);
     s.stop().await;
 }
 
@@ -90,7 +91,8 @@ async fn real_pictures_decode_change_with_the_sun_and_come_from_the_cache() {
     assert_eq!((w, h), (64, 48));
     assert_ne!(pixels_a, pixels_b);
     let m = s.metrics().await;
-    assert_eq!(metric(&m, "glory_tables_computed_total"), 1.0, "{m}");
+    // The ring table and the whole-sphere table, both the same for either sun.
+    assert_eq!(metric(&m, "glory_tables_computed_total"), 2.0, "{m}");
     assert_eq!(
         metric(&m, "glory_render_requests_total{outcome=\"rendered\"}"),
         2.0
@@ -287,7 +289,8 @@ async fn a_long_table_answers_503_with_retry_after_until_the_picture_is_ready() 
     };
     assert_eq!(decode_png(&png).0, 32);
     let m = s.metrics().await;
-    assert_eq!(metric(&m, "glory_tables_computed_total"), 1.0);
+    // The ring table and the whole-sphere table.
+    assert_eq!(metric(&m, "glory_tables_computed_total"), 2.0);
     assert!(metric(&m, "glory_render_requests_total{outcome=\"computing\"}") >= 1.0);
     s.stop().await;
 }
