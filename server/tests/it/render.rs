@@ -163,7 +163,8 @@ async fn real_pictures_decode_change_with_the_sun_and_come_from_the_cache() {
         metric(&m, "glory_cache_hits_total{tier=\"memory\"}"),
         hits + 1.0
     );
-    assert_eq!(metric(&m, "glory_tables_computed_total"), 1.0);
+    // Still the two the pictures needed (the ring table and the whole-sphere table).
+    assert_eq!(metric(&m, "glory_tables_computed_total"), 2.0);
     s.stop().await;
 }
 
