@@ -26,12 +26,13 @@
 //! with the sun's beam, and its backscattering makes a second glory on top of the first. As in
 //! Nakajima & Tanaka's TMS correction (JQSRT 40, 51, 1988, eq. 13; DISORT's intensity correction),
 //! the share `f` of the phase function that δ-M takes as unscattered (`multiple.rs`) travels with
-//! the beam: the formula above is used with `β (1 − ϖf)` for `β` and `ϖ/(1 − ϖf)` for `ϖ`, which is
-//! the exact first order for an optically thin slab and the first order plus that second glory in
-//! a deep one (there, `1/(1 − ϖf)` ≈ 1.4–1.7 times the first order alone). Its rings are the table's,
-//! not blurred by the forward peak's width (1–3° for fog drops): an approximation that makes the
-//! second glory's rings a little too sharp. With `MultipleScattering::Off` or `TwoStream`, `f = 0`:
-//! the first order alone.
+//! the beam: the formula above is used with `β (1 − ϖf)` for `β` and `ϖ/(1 − ϖf)` for `ϖ` (but for
+//! the shadow's term, below), which is the exact first order for an optically thin slab and the
+//! first order plus that second glory in a deep one (there `1/(1 − ϖf)` times the first order
+//! alone: 1.8 for the `fog` preset's drops, f = χ₁₆ ≈ 0.46). Its rings are the table's, not blurred
+//! by the forward peak's width (1–3° for fog drops): an approximation that makes the second glory's
+//! rings too sharp, so the ring contrasts of docs/gallery.md are upper bounds. With
+//! `MultipleScattering::Off` or `TwoStream`, `f = 0`: the first order alone.
 //!
 //! ## Multiple scattering
 //! The orders above the first, `π L_ms/E (λ, μ_v, φ)`, come from an adding–doubling solution of the
