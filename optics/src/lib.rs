@@ -18,6 +18,7 @@ pub mod approx;
 pub mod colour;
 pub mod distribution;
 pub mod error;
+pub mod legendre;
 pub mod mie;
 pub mod polydisperse;
 pub mod quadrature;

@@ -12,6 +12,7 @@ mod builder_vs_brute_force;
 mod builder_vs_scatrs;
 mod colour;
 mod distribution;
+mod legendre;
 mod polydisperse;
 mod properties;
 mod rayleigh;
