@@ -93,7 +93,7 @@ impl Droplets {
                     l_max,
                 )
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         self.sphere = Some(SphereMoments {
             wavelengths_nm: sphere.wavelengths_nm.clone(),
             moments,

@@ -386,17 +386,17 @@ pub fn covers_sphere(d: &Droplets) -> bool {
 /// covers the sphere, else from its whole-sphere moments ([`Droplets::with_sphere`], interpolated
 /// in wavelength), else Henyey–Greenstein's `g^l` from its asymmetry parameter (an approximation
 /// for direct callers with a slice alone; pictures always carry the sphere).
-pub fn phase_moments(d: &Droplets, l_max: usize) -> Vec<Vec<f64>> {
+pub fn phase_moments(d: &Droplets, l_max: usize) -> Result<Vec<Vec<f64>>, RenderError> {
     let na = d.angles_deg.len();
     (0..d.wavelengths_nm.len())
         .map(|i| {
-            if covers_sphere(d) {
-                multiple::legendre_moments(&d.angles_deg, &d.p11[i * na..(i + 1) * na], l_max)
+            Ok(if covers_sphere(d) {
+                multiple::legendre_moments(&d.angles_deg, &d.p11[i * na..(i + 1) * na], l_max)?
             } else if let Some(s) = d.sphere.as_ref().filter(|s| s.moments[0].len() > l_max) {
                 s.at(d.wavelengths_nm[i])[..=l_max].to_vec()
             } else {
                 (0..=l_max).map(|l| d.g[i].powi(l as i32)).collect()
-            }
+            })
         })
         .collect()
 }
@@ -465,7 +465,7 @@ impl Light {
         let beta: Vec<f64> = d.cext_um2.iter().map(|c| n_cm3 * c * 1e-6).collect();
         let n_mom = 2 * multiple::STREAMS_PER_HEMISPHERE;
         let moments = match scene.multiple_scattering {
-            MultipleScattering::AddingDoubling => phase_moments(d, n_mom),
+            MultipleScattering::AddingDoubling => phase_moments(d, n_mom)?,
             _ => Vec::new(),
         };
         // The forward peak's share f that δ-M takes as unscattered, 0 without adding–doubling.

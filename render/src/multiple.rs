@@ -4,7 +4,7 @@
 //!
 //! ## Method
 //! * **Phase function.** Its Legendre moments `χ_l = ½ ∫ P11(μ) P_l(μ) dμ` (χ₀ = 1) come from the
-//!   table when it covers the whole sphere ([`legendre_moments`]); a table of the backscatter slice
+//!   table when it covers the whole sphere ([`legendre_moments`], optics' `legendre`); a table of the backscatter slice
 //!   alone gets the Henyey–Greenstein moments `g^l` of its asymmetry parameter instead (an
 //!   approximation, used only by direct callers: picture tables always cover the sphere).
 //! * **δ-M scaling** (Wiscombe 1977, J. Atmos. Sci. 34, 1408, eqs. 2–5, as DISORT does): with
@@ -74,51 +74,15 @@ impl Reflection {
     }
 }
 
-/// Legendre moments χ₀..χ_L of a phase function tabulated at `angles_deg` (covering 0–180°),
-/// linear in θ between nodes, integrated with 4 Gauss points per interval, normalised to χ₀ = 1.
-pub fn legendre_moments(angles_deg: &[f64], p11: &[f64], l_max: usize) -> Vec<f64> {
-    const X: [f64; 4] = [
-        -0.861_136_311_594_052_6,
-        -0.339_981_043_584_856_3,
-        0.339_981_043_584_856_3,
-        0.861_136_311_594_052_6,
-    ];
-    const W: [f64; 4] = [
-        0.347_854_845_137_453_9,
-        0.652_145_154_862_546_1,
-        0.652_145_154_862_546_1,
-        0.347_854_845_137_453_9,
-    ];
-    let mut chi = vec![0.0; l_max + 1];
-    let mut pl = vec![0.0; l_max + 1];
-    for k in 1..angles_deg.len() {
-        let (t0, t1) = (angles_deg[k - 1].to_radians(), angles_deg[k].to_radians());
-        let (p0, p1) = (p11[k - 1], p11[k]);
-        let h = (t1 - t0) / 2.0;
-        for (x, w) in X.iter().zip(W) {
-            let t = t0 + h * (x + 1.0);
-            let p = p0 + (p1 - p0) * (x + 1.0) / 2.0;
-            let mu = t.cos();
-            legendre(mu, &mut pl);
-            let weight = w * h * t.sin() * p;
-            for (c, q) in chi.iter_mut().zip(&pl) {
-                *c += weight * q;
-            }
-        }
-    }
-    let c0 = chi[0];
-    chi.iter().map(|c| c / c0).collect()
-}
-
-/// P_l(μ) for l = 0..out.len() (Bonnet's recurrence).
-fn legendre(mu: f64, out: &mut [f64]) {
-    for l in 0..out.len() {
-        out[l] = match l {
-            0 => 1.0,
-            1 => mu,
-            _ => ((2 * l - 1) as f64 * mu * out[l - 1] - (l - 1) as f64 * out[l - 2]) / l as f64,
-        };
-    }
+/// Legendre moments χ₀..χ_L of a phase function tabulated at `angles_deg` (covering 0–180°), χ₀ = 1:
+/// optics' `legendre::moments` (DISORT's PMOM convention, ln P11 cubic Hermite between the
+/// table's angles).
+pub fn legendre_moments(
+    angles_deg: &[f64],
+    p11: &[f64],
+    l_max: usize,
+) -> Result<Vec<f64>, RenderError> {
+    Ok(glory_optics::legendre::moments(angles_deg, p11, l_max + 1)?)
 }
 
 /// Normalised associated Legendre functions Λ_l^m(μ) = √((l−m)!/(l+m)!) P_l^m(μ), l = m..l_end,
@@ -460,7 +424,7 @@ mod tests {
                 (1.0 - g * g) / (1.0 + g * g - 2.0 * g * c).powf(1.5)
             })
             .collect();
-        let chi = legendre_moments(&angles, &p, 20);
+        let chi = legendre_moments(&angles, &p, 20).unwrap();
         for (l, c) in chi.iter().enumerate() {
             assert!((c - g.powi(l as i32)).abs() < 1e-4, "l {l}: {c}");
         }

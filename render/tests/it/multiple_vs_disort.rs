@@ -125,7 +125,7 @@ fn compare(
     python: &std::path::Path,
 ) -> (f64, f64, f64) {
     let cs = cases(d, fill);
-    let moments = phase_moments(reference, 64);
+    let moments = phase_moments(reference, 64).unwrap();
     let nw = d.wavelengths_nm.len();
     let na = d.angles_deg.len();
     let mut req = Vec::new();
