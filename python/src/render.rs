@@ -91,18 +91,24 @@ pub fn render_picture<'py>(
             Ok(front.get_prepared(&prepared, &|e| relay.show(e))?)
         };
         // Rendered from the tables as their files hold them (a table built here narrowed to its
-        // precision), so that a picture is the same whether its table was built or cached.
-        let first = Table::obtained(get(&p.table)?);
-        let second = p
-            .second_table
-            .as_ref()
-            .map(get)
-            .transpose()?
-            .map(Table::obtained);
-        let img = render_image(&p, &first.table, second.as_ref().map(|t| &t.table), &|f| {
-            relay.fraction(f)
-        })
-        .map_err(|e| Failure::Other(e.0))?;
+        // precision), so that a picture is the same whether its table was built or cached. The
+        // plan's tables in its order: the ring slice, the second region's, then the coarse
+        // whole-sphere tables of the multiple scattering.
+        let all: Vec<Table> = p
+            .tables()
+            .into_iter()
+            .map(|s| get(s).map(Table::obtained))
+            .collect::<Result<_, _>>()?;
+        let refs: Vec<&glory_format::Table> = all.iter().map(|t| &t.table).collect();
+        let img =
+            render_image(&p, &refs, &|f| relay.fraction(f)).map_err(|e| Failure::Other(e.0))?;
+        let mut all = all.into_iter();
+        let first = all.next().expect("a plan has its ring table");
+        let second = if p.second_table.is_some() {
+            all.next()
+        } else {
+            None
+        };
         Ok::<_, Failure>((p, first, second, img))
     });
     if let Some(e) = relay.take_error() {
@@ -115,10 +121,12 @@ pub fn render_picture<'py>(
     let linear: Vec<f32> = img.pixels.iter().flatten().copied().collect();
     let linear = Array3::from_shape_vec((h, w, 3), linear).map_err(shape_err)?;
     let srgb = match p.bits {
-        BitDepth::Eight => Array3::from_shape_vec((h, w, 3), srgb_bytes(&img, BitDepth::Eight, p.tone))
-            .map_err(shape_err)?
-            .into_pyarray(py)
-            .into_any(),
+        BitDepth::Eight => {
+            Array3::from_shape_vec((h, w, 3), srgb_bytes(&img, BitDepth::Eight, p.tone))
+                .map_err(shape_err)?
+                .into_pyarray(py)
+                .into_any()
+        }
         BitDepth::Sixteen => {
             let v: Vec<u16> = srgb_bytes(&img, BitDepth::Sixteen, p.tone)
                 .chunks_exact(2)

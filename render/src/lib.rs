@@ -30,6 +30,7 @@ pub mod droplets;
 #[cfg(feature = "exr")]
 pub mod exr;
 pub mod light;
+pub mod multiple;
 pub mod picture;
 pub mod png;
 pub mod presets;
@@ -152,7 +153,8 @@ pub struct PreparedScene {
     pub to_rgb: colour::ToRgb,
     /// Linear RGB of single scattering with k = 1, on the γ grid of `light.phase`.
     rgb_single: Vec<[f64; 3]>,
-    rgb_multiple: [f64; 3],
+    /// Linear RGB of the multiply scattered light on the grid of `light.multiple`.
+    rgb_multiple: Vec<[f64; 3]>,
     /// The camera's polariser, when it has one.
     polariser: Option<Box<Polariser>>,
     /// The fog's second region: its boundary's normal and offset, and its own preparation.
@@ -271,7 +273,16 @@ impl PreparedScene {
                 .collect()
         };
         let rgb_single = per_angle(&light.phase.values, light.phase.n);
-        let rgb_multiple = to_rgb.rgb(&light.multiple);
+        let ms = &light.multiple;
+        let mut spec = vec![0.0; light.wavelengths_nm.len()];
+        let rgb_multiple = (0..ms.n_elevation * ms.n_azimuth)
+            .map(|c| {
+                for (i, s) in spec.iter_mut().enumerate() {
+                    *s = ms.grid(i)[c];
+                }
+                to_rgb.rgb(&spec)
+            })
+            .collect();
         let polariser = match scene.camera.polariser_deg {
             None => None,
             Some(psi) => {
@@ -353,11 +364,21 @@ impl PreparedScene {
                 return q.pixel(v, scratch);
             }
         }
-        if let light::Ray::Fog { gamma_deg, k, .. } = ray {
+        if let light::Ray::Fog {
+            gamma_deg,
+            k,
+            mu_v,
+            phi_deg,
+            ..
+        } = ray
+        {
             if self.light.is_simple(v, &ray) {
                 let (i, w) = self.light.phase.locate(gamma_deg);
                 let (a, b) = (self.rgb_single[i], self.rgb_single[i + 1]);
-                let m = &self.rgb_multiple;
+                let m = self
+                    .light
+                    .multiple
+                    .interpolate_rgb(&self.rgb_multiple, mu_v, phi_deg);
                 let total = [0, 1, 2].map(|c| (a[c] + w * (b[c] - a[c])) / k + m[c]);
                 let Some(pol) = &self.polariser else {
                     return total;

@@ -21,16 +21,41 @@
 //! the observer's silhouette (`shadow.rs`), integrated numerically only on rays that pass near the
 //! shadow ([`SHADOW_STEPS`] midpoints over the first 12 optical depths of the path).
 //!
-//! ## Multiple scattering (approximate)
-//! The orders above the first are a Lambertian term from the two-stream reflectance of a
-//! non-absorbing slab of optical depth `τ = β D` and asymmetry g, `R = (1−g)τ / (2 + (1−g)τ)`
-//! (Bohren 1987, "Multiple scattering of light and some of its observable consequences",
-//! Am. J. Phys. 55, 524; equation number not checked here; → 1 for a half-space), less that reflectance's own first order,
-//! `R₁ = (1−g)/2 · (1 − e^(−τ))`, and times ϖ: `π L_ms/E = μ_s ϖ max(R − R₁, 0)`. It is the same in
-//! every direction and is not shadowed, so the cloud is bright outside the rings, the shadow is
-//! filled in, and the rings' contrast falls as the fog deepens (R grows towards 1 while L₁ saturates).
-//! What it leaves out: the angular shape of the diffuse light, the glory of second order, the
-//! dependence on μ_s of R, and the light scattered by the air between the eye and the fog.
+//! ## The forward peak (with adding–doubling)
+//! A cloud droplet scatters about half its light within a few degrees of forward. That light goes on
+//! with the sun's beam, and its backscattering makes a second glory on top of the first. As in
+//! Nakajima & Tanaka's TMS correction (JQSRT 40, 51, 1988, eq. 13; DISORT's intensity correction),
+//! the share `f` of the phase function that δ-M takes as unscattered (`multiple.rs`) travels with
+//! the beam: the formula above is used with `β (1 − ϖf)` for `β` and `ϖ/(1 − ϖf)` for `ϖ` (but for
+//! the shadow's term, below), which is the exact first order for an optically thin slab and the
+//! first order plus that second glory in a deep one (there `1/(1 − ϖf)` times the first order
+//! alone: 1.8 for the `fog` preset's drops, f = χ₁₆ ≈ 0.46). Its rings are the table's, not blurred
+//! by the forward peak's width (1–3° for fog drops): an approximation that makes the second glory's
+//! rings too sharp, so the ring contrasts of docs/gallery.md are upper bounds. With
+//! `MultipleScattering::Off` or `TwoStream`, `f = 0`: the first order alone.
+//!
+//! ## Multiple scattering
+//! The orders above the first, `π L_ms/E (λ, μ_v, φ)`, come from an adding–doubling solution of the
+//! same plane-parallel slab per wavelength (`multiple.rs`: the table's phase function as Legendre
+//! moments, δ-M scaled, less the solution's own first order as in Nakajima & Tanaka's TMS method),
+//! so they depend on the sun's angle μ_s, the view's μ_v and the relative azimuth φ, and the slab's
+//! reflected flux is conserved. They are tabulated once per scene on a grid of the view's elevation
+//! below the fog's top ([`MS_ELEVATION_STEP_DEG`]) and of φ ([`MS_AZIMUTH_STEP_DEG`]) and
+//! interpolated per pixel. Checked against CDISORT per wavelength (`render/tests/it/multiple_vs_disort.rs`).
+//!
+//! ## The shadow
+//! The shadow takes the first order alone: the formula's `f(s)` term is the exact first order's
+//! (`β`, `ϖ/4`), and neither the forward peak's second glory nor the rest of the multiply scattered
+//! light is shadowed. The silhouette's shadow is a column of fog about as wide as the observer
+//! (0.5 m) where the mean free path is 30–100 m: the diffuse light inside it comes from every side,
+//! and even the light diffracted forward by 1–2° reaches a point of the column from fog outside it
+//! within ~10 m. A backward Monte Carlo along the antisolar ray of the `fog` preset, every order
+//! shadowed (`bench/shadow/shadow_mc.py`, a point sun, whose umbra never ends: the strongest case),
+//! finds the shadow takes 0.080 of π L/E = 0.263 from the first order and 0.009 more from all
+//! the others (5 % of theirs); shadowing the forward peak's share with the beam would have taken
+//! 0.147. So the renderer's shadow is about 10 % too shallow at its centre, and right elsewhere. The older `TwoStream` fill (a Lambertian term `μ_s ϖ (R − R₁)` from the
+//! diffuse-incidence two-stream albedo `R = (1−g)τ/(2+(1−g)τ)`, Bohren 1987) is kept to compare with:
+//! it does not depend on μ_s and is about half the true fill at a low sun.
 //!
 //! ## The air
 //! The sun is reddened on its way down (`scene.rs`, [`sun_at_fog`]). Above the horizon the sky is a
@@ -42,6 +67,7 @@ use glory_optics::solar::SolarSpectrum;
 use super::RenderError;
 use super::disk::BlurredPhase;
 use super::droplets::Droplets;
+use super::multiple::{self, Slab};
 use super::scene::{Density, MultipleScattering, Scene, SunSpectrum, Vec3};
 use super::shadow::Shadow;
 
@@ -49,6 +75,13 @@ use super::shadow::Shadow;
 pub const SHADOW_STEPS: usize = 128;
 /// Optical depths of the path searched for the shadow.
 const SHADOW_OPTICAL_DEPTH: f64 = 12.0;
+/// Step of the multiple-scattering grid in the view's elevation below the fog's top, degrees.
+pub const MS_ELEVATION_STEP_DEG: f64 = 3.0;
+/// How many of the table's wavelengths the multiple scattering is solved at (spread evenly,
+/// interpolated linearly in between: 50 nm apart on 380–780 nm).
+pub const MS_WAVELENGTHS: usize = 9;
+/// Step of the multiple-scattering grid in relative azimuth, degrees.
+pub const MS_AZIMUTH_STEP_DEG: f64 = 5.0;
 /// Koschmieder's constant ln(1/0.02).
 pub const KOSCHMIEDER: f64 = 3.912;
 
@@ -136,7 +169,236 @@ pub enum Ray {
         t0: f64,
         /// Path length inside the fog, m (may be infinite).
         length: f64,
+        /// μ_v = −v̂·n̂, the cosine of the light's direction to the eye from the fog's normal.
+        mu_v: f64,
+        /// Relative azimuth of the light towards the eye from the sun's beam, degrees (0: away
+        /// from the sun, 180: back towards it), in the fog's plane.
+        phi_deg: f64,
     },
+}
+
+/// The multiply scattered light, π L_ms/E, per wavelength on a grid of the view's elevation below
+/// the fog's top (`k · MS_ELEVATION_STEP_DEG`) and the relative azimuth (`j · MS_AZIMUTH_STEP_DEG`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultipleField {
+    /// Elevation nodes.
+    pub n_elevation: usize,
+    /// Azimuth nodes.
+    pub n_azimuth: usize,
+    /// Values, `[wavelength][elevation][azimuth]`.
+    pub values: Vec<f64>,
+    /// Reflected flux over incident flux per wavelength (all orders, the δ-M solution).
+    pub flux: Vec<f64>,
+}
+
+impl MultipleField {
+    fn locate(&self, mu_v: f64, phi_deg: f64) -> (usize, f64, usize, f64) {
+        let e = mu_v.clamp(0.0, 1.0).asin().to_degrees() / MS_ELEVATION_STEP_DEG;
+        let k = (e as usize).min(self.n_elevation - 2);
+        let p = (phi_deg.clamp(0.0, 180.0)) / MS_AZIMUTH_STEP_DEG;
+        let j = (p as usize).min(self.n_azimuth - 2);
+        (k, (e - k as f64).min(1.0), j, (p - j as f64).min(1.0))
+    }
+
+    /// The four grid cells around (μ_v, φ) and their bilinear weights.
+    pub fn corners(&self, mu_v: f64, phi_deg: f64) -> [(usize, f64); 4] {
+        let (k, we, j, wp) = self.locate(mu_v, phi_deg);
+        let na = self.n_azimuth;
+        [
+            (k * na + j, (1.0 - we) * (1.0 - wp)),
+            (k * na + j + 1, (1.0 - we) * wp),
+            ((k + 1) * na + j, we * (1.0 - wp)),
+            ((k + 1) * na + j + 1, we * wp),
+        ]
+    }
+
+    /// Bilinear interpolation of a grid of RGB values.
+    pub fn interpolate_rgb(&self, g: &[[f64; 3]], mu_v: f64, phi_deg: f64) -> [f64; 3] {
+        let mut o = [0.0; 3];
+        for (c, w) in self.corners(mu_v, phi_deg) {
+            for (x, y) in o.iter_mut().zip(g[c]) {
+                *x += w * y;
+            }
+        }
+        o
+    }
+
+    /// π L_ms/E at wavelength index `i`.
+    pub fn at(&self, i: usize, mu_v: f64, phi_deg: f64) -> f64 {
+        let g = self.grid(i);
+        self.corners(mu_v, phi_deg)
+            .iter()
+            .map(|&(c, w)| w * g[c])
+            .sum()
+    }
+
+    /// The grid of wavelength index `i`.
+    pub fn grid(&self, i: usize) -> &[f64] {
+        let n = self.n_elevation * self.n_azimuth;
+        &self.values[i * n..(i + 1) * n]
+    }
+
+    /// The multiply scattered light of `scene`'s slab per wavelength.
+    fn new(
+        scene: &Scene,
+        d: &Droplets,
+        moments: &[Vec<f64>],
+        beta: &[f64],
+        depth: f64,
+        mu_s: f64,
+    ) -> Result<Self, RenderError> {
+        use rayon::prelude::*;
+        let n_elevation = (90.0 / MS_ELEVATION_STEP_DEG).round() as usize + 1;
+        let n_azimuth = (180.0 / MS_AZIMUTH_STEP_DEG).round() as usize + 1;
+        let nw = d.wavelengths_nm.len();
+        let cells = n_elevation * n_azimuth;
+        let view_mu: Vec<f64> = (0..n_elevation)
+            .map(|k| {
+                (k as f64 * MS_ELEVATION_STEP_DEG)
+                    .max(0.25)
+                    .to_radians()
+                    .sin()
+            })
+            .collect();
+        match scene.multiple_scattering {
+            MultipleScattering::Off => Ok(Self {
+                n_elevation,
+                n_azimuth,
+                values: vec![0.0; nw * cells],
+                flux: vec![0.0; nw],
+            }),
+            MultipleScattering::TwoStream => {
+                let mut values = Vec::with_capacity(nw * cells);
+                let mut flux = Vec::with_capacity(nw);
+                for ((g, b_ext), ssa) in d.g.iter().zip(beta).zip(&d.ssa) {
+                    let b = (1.0 - g) / 2.0;
+                    let tau = b_ext * depth;
+                    let (r, r1) = if tau.is_finite() {
+                        (
+                            2.0 * b * tau / (2.0 + 2.0 * b * tau),
+                            b * (1.0 - (-tau).exp()),
+                        )
+                    } else {
+                        (1.0, b)
+                    };
+                    values.extend(std::iter::repeat_n(mu_s * ssa * (r - r1).max(0.0), cells));
+                    flux.push(ssa * r);
+                }
+                Ok(Self {
+                    n_elevation,
+                    n_azimuth,
+                    values,
+                    flux,
+                })
+            }
+            MultipleScattering::AddingDoubling => {
+                // Only the elevations the camera sees (with a node's margin), and only at
+                // MS_WAVELENGTHS of the table's wavelengths, interpolated linearly in between:
+                // the multiply scattered light changes slowly with both.
+                let (lo, hi) = view_elevations(scene);
+                let k_lo = ((lo / MS_ELEVATION_STEP_DEG).floor() as usize).saturating_sub(1);
+                let k_hi = ((hi / MS_ELEVATION_STEP_DEG).ceil() as usize + 1).min(n_elevation - 1);
+                let rows = &view_mu[k_lo..=k_hi];
+                let nodes: Vec<usize> = if nw <= MS_WAVELENGTHS {
+                    (0..nw).collect()
+                } else {
+                    let mut v: Vec<usize> = (0..MS_WAVELENGTHS)
+                        .map(|k| {
+                            ((k * (nw - 1)) as f64 / (MS_WAVELENGTHS - 1) as f64).round() as usize
+                        })
+                        .collect();
+                    v.dedup();
+                    v
+                };
+                let solved: Vec<(Vec<f64>, f64)> = nodes
+                    .par_iter()
+                    .map(|&i| {
+                        let slab = Slab {
+                            tau: beta[i] * depth,
+                            ssa: d.ssa[i],
+                            moments: moments[i].clone(),
+                        };
+                        let r = multiple::reflect(&slab, mu_s, rows)?;
+                        let mut g = Vec::with_capacity(cells);
+                        for k in 0..n_elevation {
+                            let kk = k.clamp(k_lo, k_hi) - k_lo;
+                            for j in 0..n_azimuth {
+                                let phi = (j as f64 * MS_AZIMUTH_STEP_DEG).to_radians();
+                                g.push(r.at(kk, phi).max(0.0));
+                            }
+                        }
+                        Ok((g, r.flux))
+                    })
+                    .collect::<Result<_, RenderError>>()?;
+                let w = &d.wavelengths_nm;
+                let mut values = Vec::with_capacity(nw * cells);
+                let mut flux = Vec::with_capacity(nw);
+                for i in 0..nw {
+                    // The nodes on either side of wavelength i.
+                    let b = nodes.partition_point(|&n| n < i).min(nodes.len() - 1);
+                    let a = if nodes[b] == i || b == 0 { b } else { b - 1 };
+                    let t = if nodes[a] == nodes[b] {
+                        0.0
+                    } else {
+                        (w[i] - w[nodes[a]]) / (w[nodes[b]] - w[nodes[a]])
+                    };
+                    let (ga, gb) = (&solved[a].0, &solved[b].0);
+                    values.extend(ga.iter().zip(gb).map(|(x, y)| x + t * (y - x)));
+                    flux.push(solved[a].1 + t * (solved[b].1 - solved[a].1));
+                }
+                Ok(Self {
+                    n_elevation,
+                    n_azimuth,
+                    values,
+                    flux,
+                })
+            }
+        }
+    }
+}
+
+/// The range of view elevations below the fog's top, degrees (0–90), over a 17 × 13 grid of the
+/// camera's rays that include its edges and corners.
+fn view_elevations(scene: &Scene) -> (f64, f64) {
+    let cam = crate::Pinhole::new(scene);
+    let n = scene.fog_normal();
+    let (w, h) = (scene.camera.width as f64, scene.camera.height as f64);
+    let (mut lo, mut hi) = (90.0f64, 0.0f64);
+    for a in 0..=16 {
+        for b in 0..=12 {
+            let v = cam.ray(w * a as f64 / 16.0, h * b as f64 / 12.0);
+            let mu = -dot(v, n);
+            let e = mu.clamp(0.0, 1.0).asin().to_degrees();
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+    }
+    (lo, hi.max(lo))
+}
+
+/// Whether the table covers the whole sphere (what multiple scattering needs).
+pub fn covers_sphere(d: &Droplets) -> bool {
+    let a = &d.angles_deg;
+    a[0] <= 1e-6 && a[a.len() - 1] >= 180.0 - 1e-6
+}
+
+/// The Legendre moments χ₀..χ_{l_max} of each wavelength's phase function: from the table when it
+/// covers the sphere, else from its whole-sphere moments ([`Droplets::with_sphere`], interpolated
+/// in wavelength), else Henyey–Greenstein's `g^l` from its asymmetry parameter (an approximation
+/// for direct callers with a slice alone; pictures always carry the sphere).
+pub fn phase_moments(d: &Droplets, l_max: usize) -> Result<Vec<Vec<f64>>, RenderError> {
+    let na = d.angles_deg.len();
+    (0..d.wavelengths_nm.len())
+        .map(|i| {
+            Ok(if covers_sphere(d) {
+                multiple::legendre_moments(&d.angles_deg, &d.p11[i * na..(i + 1) * na], l_max)?
+            } else if let Some(s) = d.sphere.as_ref().filter(|s| s.moments[0].len() > l_max) {
+                s.at(d.wavelengths_nm[i])[..=l_max].to_vec()
+            } else {
+                (0..=l_max).map(|l| d.g[i].powi(l as i32)).collect()
+            })
+        })
+        .collect()
 }
 
 /// The per-wavelength constants of a scene and the geometry of its rays.
@@ -148,10 +410,14 @@ pub struct Light {
     pub sun_at_fog: Vec<f64>,
     /// β_ext per wavelength, m⁻¹.
     pub beta: Vec<f64>,
-    /// ϖ/4 per wavelength: π L₁/E = (ϖ/4) P̄ G.
+    /// ϖ/(4(1 − ϖf)) per wavelength: π L₁/E = amp P̄ G (f = 0 but with adding–doubling).
     pub amp: Vec<f64>,
-    /// π L_ms/E per wavelength.
-    pub multiple: Vec<f64>,
+    /// The extinction the sun's beam and the first order go by, (1 − ϖf) β_ext, m⁻¹.
+    pub beta_beam: Vec<f64>,
+    /// ϖ/4 per wavelength: the first order alone, which the shadow takes.
+    amp_first: Vec<f64>,
+    /// π L_ms/E per wavelength, view elevation and azimuth.
+    pub multiple: MultipleField,
     /// Rayleigh optical depth above the eye per wavelength, and the depolarisation ρ.
     sky_tau: Vec<f64>,
     sky_rho: Vec<f64>,
@@ -165,6 +431,7 @@ pub struct Light {
     h: f64,
     depth: f64,
     beta_min: f64,
+    beta_ext_min: f64,
 }
 
 fn dot(a: Vec3, b: Vec3) -> f64 {
@@ -196,28 +463,31 @@ impl Light {
             }
         };
         let beta: Vec<f64> = d.cext_um2.iter().map(|c| n_cm3 * c * 1e-6).collect();
-        let amp: Vec<f64> = d.ssa.iter().map(|s| s / 4.0).collect();
+        let n_mom = 2 * multiple::STREAMS_PER_HEMISPHERE;
+        let moments = match scene.multiple_scattering {
+            MultipleScattering::AddingDoubling => phase_moments(d, n_mom)?,
+            _ => Vec::new(),
+        };
+        // The forward peak's share f that δ-M takes as unscattered, 0 without adding–doubling.
+        let peak: Vec<f64> = (0..w.len())
+            .map(|i| moments.get(i).map_or(0.0, |m| m[n_mom].clamp(0.0, 0.99)))
+            .collect();
+        let amp: Vec<f64> = d
+            .ssa
+            .iter()
+            .zip(&peak)
+            .map(|(s, f)| s / (4.0 * (1.0 - s * f)))
+            .collect();
+        let beta_beam: Vec<f64> = beta
+            .iter()
+            .zip(&d.ssa)
+            .zip(&peak)
+            .map(|((b, s), f)| b * (1.0 - s * f))
+            .collect();
         let normal = scene.fog_normal();
         let mu_s = dot(scene.sun_direction(), normal);
         let depth = scene.fog.depth_m;
-        let multiple = (0..w.len())
-            .map(|i| match scene.multiple_scattering {
-                MultipleScattering::Off => 0.0,
-                MultipleScattering::TwoStream => {
-                    let b = (1.0 - d.g[i]) / 2.0;
-                    let tau = beta[i] * depth;
-                    let (r, r1) = if tau.is_finite() {
-                        (
-                            2.0 * b * tau / (2.0 + 2.0 * b * tau),
-                            b * (1.0 - (-tau).exp()),
-                        )
-                    } else {
-                        (1.0, b)
-                    };
-                    mu_s * d.ssa[i] * (r - r1).max(0.0)
-                }
-            })
-            .collect();
+        let multiple = MultipleField::new(scene, d, &moments, &beta, depth, mu_s)?;
         let z = scene.observer.altitude_m;
         let sky_tau = w
             .iter()
@@ -253,12 +523,15 @@ impl Light {
                 scene.sun.angular_diameter_deg,
             )
         });
-        let beta_min = beta.iter().cloned().fold(f64::INFINITY, f64::min);
+        let beta_min = beta_beam.iter().cloned().fold(f64::INFINITY, f64::min);
+        let beta_ext_min = beta.iter().cloned().fold(f64::INFINITY, f64::min);
+        let amp_first = d.ssa.iter().map(|s| s / 4.0).collect();
         Ok(Self {
             wavelengths_nm: w.clone(),
             sun_at_fog,
             beta,
             amp,
+            beta_beam,
             multiple,
             sky_tau,
             sky_rho,
@@ -270,6 +543,8 @@ impl Light {
             h: scene.fog.top_below_eye_m * normal[2],
             depth,
             beta_min,
+            beta_ext_min,
+            amp_first,
         })
     }
 
@@ -283,11 +558,32 @@ impl Light {
                 elevation_deg: v[2].clamp(-1.0, 1.0).asin().to_degrees(),
             };
         }
+        // The azimuth in the fog's plane between the light going to the eye (−v̂) and the beam
+        // (−ŝ).
+        let n = self.normal;
+        let u = [
+            -v[0] - mu_v * n[0],
+            -v[1] - mu_v * n[1],
+            -v[2] - mu_v * n[2],
+        ];
+        let b = [
+            -self.sun[0] + self.mu_s * n[0],
+            -self.sun[1] + self.mu_s * n[1],
+            -self.sun[2] + self.mu_s * n[2],
+        ];
+        let nu = dot(u, u).sqrt() * dot(b, b).sqrt();
+        let phi_deg = if nu > 1e-12 {
+            (dot(u, b) / nu).clamp(-1.0, 1.0).acos().to_degrees()
+        } else {
+            0.0
+        };
         Ray::Fog {
             gamma_deg: (-cos_sv).clamp(-1.0, 1.0).acos().to_degrees(),
             k: 1.0 + mu_v / self.mu_s,
             t0: self.h / mu_v,
             length: self.depth / mu_v,
+            mu_v,
+            phi_deg,
         }
     }
 
@@ -301,6 +597,7 @@ impl Light {
                 length,
                 t0,
                 gamma_deg,
+                ..
             } => (-self.beta_min * length * k).exp() < 1e-9 && !self.may_shadow(v, t0, gamma_deg),
         }
     }
@@ -339,12 +636,14 @@ impl Light {
                 k,
                 t0,
                 length,
+                mu_v,
+                phi_deg,
             } => {
                 let (kk, w) = self.phase.locate(gamma_deg);
                 let n = self.phase.n;
                 // The shadow's f(s) at midpoints, wavelength-independent.
                 let mut fs = [0.0f64; SHADOW_STEPS];
-                let s_end = (SHADOW_OPTICAL_DEPTH / (self.beta_min * k)).min(length);
+                let s_end = (SHADOW_OPTICAL_DEPTH / (self.beta_ext_min * k)).min(length);
                 let ds = s_end / SHADOW_STEPS as f64;
                 let shadowed = match &self.shadow {
                     Some(sh) if self.may_shadow(v, t0, gamma_deg) => {
@@ -361,22 +660,25 @@ impl Light {
                 for (i, o) in out.iter_mut().enumerate() {
                     let row = &self.phase.values[i * n..(i + 1) * n];
                     let p = row[kk] + w * (row[kk + 1] - row[kk]);
-                    let b = self.beta[i];
-                    let mut g = if length.is_finite() {
+                    let b = self.beta_beam[i];
+                    let g = if length.is_finite() {
                         -(-b * length * k).exp_m1() / k
                     } else {
                         1.0 / k
                     };
+                    let mut first = self.amp[i] * p * g;
                     if shadowed {
+                        // The shadow takes the first order alone (module doc).
+                        let bt = self.beta[i];
                         let mut acc = 0.0;
                         for (j, f) in fs.iter().enumerate() {
                             if *f > 0.0 {
-                                acc += f * (-b * k * (j as f64 + 0.5) * ds).exp();
+                                acc += f * (-bt * k * (j as f64 + 0.5) * ds).exp();
                             }
                         }
-                        g -= b * acc * ds;
+                        first -= self.amp_first[i] * p * bt * acc * ds;
                     }
-                    *o = self.amp[i] * p * g.max(0.0) + self.multiple[i];
+                    *o = first.max(0.0) + self.multiple.at(i, mu_v, phi_deg);
                 }
             }
         }

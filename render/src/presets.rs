@@ -150,7 +150,7 @@ pub fn fog() -> Scene {
         },
         exposure: Exposure::default(),
         white: WhitePoint::Sunlight,
-        multiple_scattering: MultipleScattering::TwoStream,
+        multiple_scattering: MultipleScattering::AddingDoubling,
     }
 }
 

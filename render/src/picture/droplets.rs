@@ -14,6 +14,8 @@ use crate::presets::Preset;
 pub(super) struct PictureTables {
     pub table: TableSpec,
     pub second_table: Option<TableSpec>,
+    /// Each region's whole-sphere table for the multiple scattering ([`sphere_table`]).
+    pub sphere_tables: Vec<TableSpec>,
     pub distribution: String,
     pub second_distribution: Option<String>,
     pub wavelengths_nm: Vec<f64>,
@@ -100,14 +102,53 @@ pub(super) fn tables(
         distribution: StrOr::Str(d.clone()),
         ..table.clone()
     });
+    let sphere_tables = std::iter::once(&distribution)
+        .chain(second_distribution.as_ref())
+        .map(|d| sphere_table(d))
+        .collect();
     Ok(PictureTables {
         table,
         second_table,
+        sphere_tables,
         distribution,
         second_distribution,
         wavelengths_nm,
         tolerance,
     })
+}
+
+/// Wavelengths of the whole-sphere table, nm: the multiple scattering changes slowly with the
+/// wavelength, and its moments are interpolated in between.
+pub const SPHERE_WAVELENGTHS_NM: &str = "380:780:6";
+/// Relative accuracy of the whole-sphere table: its Legendre moments up to order 16 are integrals
+/// over the sphere, where the quadrature's errors at single angles average out
+/// (`render/tests/it/multiple_vs_disort.rs` renders from it against DISORT given exact moments).
+pub const SPHERE_TOLERANCE: f64 = 0.1;
+
+/// The whole-sphere table of a distribution for the multiple scattering (`multiple.rs`): its
+/// [`sphere_angles`], [`SPHERE_WAVELENGTHS_NM`] and [`SPHERE_TOLERANCE`]. It costs about a sixth of
+/// the scene's ring table (BENCHMARKS.md, the renderer's section); a full-sphere ring table would
+/// cost three times the ring table.
+pub fn sphere_table(distribution: &str) -> TableSpec {
+    TableSpec {
+        distribution: StrOr::Str(distribution.to_owned()),
+        wavelengths_nm: StrOr::Str(SPHERE_WAVELENGTHS_NM.into()),
+        angles_deg: StrOr::Value(sphere_angles()),
+        index: StrOr::Str("water".into()),
+        temperature_c: None,
+        medium_index: None,
+        tolerance: Some(SPHERE_TOLERANCE),
+        precision: None,
+    }
+}
+
+/// The whole sphere, coarse: 0–10° every 0.1° (the diffraction peak, ≥ 6 nodes across its central
+/// lobe for drops up to 20 µm), 10–30° every 0.5°, then every 1° to 180°: 291 angles.
+pub fn sphere_angles() -> Vec<f64> {
+    let mut a: Vec<f64> = (0..100).map(|k| k as f64 * 0.1).collect();
+    a.extend((0..40).map(|k| 10.0 + k as f64 * 0.5));
+    a.extend((30..=180).map(|k| k as f64));
+    a
 }
 
 /// What a picture's own wavelength grid must be.

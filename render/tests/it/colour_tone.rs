@@ -39,9 +39,9 @@ fn aircraft() -> (Image, picture::PicturePlan) {
         ..PictureSpec::default()
     })
     .unwrap();
-    let t1 = build(&plan.table);
-    let t2 = build(plan.second_table.as_ref().unwrap());
-    let img = picture::render_image(&plan, &t1, Some(&t2), &|_| {}).unwrap();
+    let tables: Vec<_> = plan.tables().into_iter().map(build).collect();
+    let refs: Vec<_> = tables.iter().collect();
+    let img = picture::render_image(&plan, &refs, &|_| {}).unwrap();
     (img, plan)
 }
 

@@ -2,6 +2,7 @@
 
 mod colour_science;
 mod colour_tone;
+mod multiple_vs_disort;
 mod polarisation;
 mod render;
 mod render_output;

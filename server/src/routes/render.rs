@@ -173,8 +173,8 @@ async fn render(
     // The renderer's parallel loops run in the render pool (pools.rs), never beside a build.
     let pool = state.pools().render();
     let result = tokio::task::spawn_blocking(move || {
-        let second = entries.get(1).map(|e| &e.table);
-        pool.install(|| picture::render_png_with(&plan, &entries[0].table, second, &|_| {}))
+        let tables: Vec<&glory_format::Table> = entries.iter().map(|e| &e.table).collect();
+        pool.install(|| picture::render_png_with(&plan, &tables, &|_| {}))
     })
     .await;
     let seconds = started.elapsed().as_secs_f64();
