@@ -300,7 +300,11 @@ async fn a_grid_that_forms_no_white_and_a_bad_tolerance_are_refused_before_any_t
     let s = TestServer::start(dir.path(), 1e-12, |_| {}).await;
     for (query, pointer, allowed) in [
         ("wavelengths_nm=550,560", "/wavelengths_nm", "380 to 780 nm"),
-        ("wavelengths_nm=380:480:5", "/wavelengths_nm", "380 to 780 nm"),
+        (
+            "wavelengths_nm=380:480:5",
+            "/wavelengths_nm",
+            "380 to 780 nm",
+        ),
         ("tolerance=0", "/tolerance", "1e-6 to 0.1"),
         ("tolerance=1e308", "/tolerance", "1e-6 to 0.1"),
     ] {
