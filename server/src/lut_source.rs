@@ -1,10 +1,26 @@
 //! The real table source: requests through the request layer (`glory_request`: the same
 //! expansion, keys and errors as `glory lut build`), tables from the optics table builder. No
 //! physics here: only the translation between the service's terms and those crates.
+//!
+//! **Built in groups of wavelengths.** A job's table is built [`WAVELENGTHS_AT_ONCE`] wavelengths
+//! at a time (the builder's own grouping, so the threads are used as in one build), each group a
+//! build of the same request restricted to its wavelengths, and the groups' results are put
+//! together in order. Each wavelength is integrated on its own by the builder, so the table is
+//! bit for bit the one-build table (the test `grouped_build_equals_one_build`). Between groups:
+//! - **progress** is the builder's own count of work done (Σ term × angle × radius of the
+//!   wavelengths finished, `WavelengthResult::work`) over that count plus the work left: the
+//!   estimate of the wavelengths left ([`TableRequest::estimate`], the cost model of the
+//!   refusals) scaled by the ratio of counted to estimated work so far; within a group, the
+//!   builder's own fraction of that group's share;
+//! - **cancellation** is checked, so a cancelled job stops within one group.
+
+use std::ops::Range;
 
 use glory_format::Table;
+use glory_optics::polydisperse::{self, SizeAveragedTable, TableRequest, WAVELENGTHS_AT_ONCE};
+use glory_request::TablePlan;
 
-use crate::source::{ComputeError, CostedKey, FieldError, TableSource, TableSpec};
+use crate::source::{ComputeError, CostedKey, FieldError, JobProgress, TableSource, TableSpec};
 
 /// Tables from the exact builder.
 #[derive(Debug, Default, Clone, Copy)]
@@ -27,10 +43,212 @@ impl TableSource for LutSource {
         prepared: &CostedKey,
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<Table, ComputeError> {
-        let p = glory_request::prepare_key(prepared.key.clone()).map_err(|e| ComputeError {
-            message: e.to_string(),
-            pointer: Some(e.pointer),
-        })?;
-        glory_request::build(&p, progress).map_err(|e| ComputeError::new(e.to_string()))
+        struct Report<'a>(&'a (dyn Fn(f64) + Sync));
+        impl JobProgress for Report<'_> {
+            fn report(&self, f: f64) {
+                (self.0)(f)
+            }
+            fn cancelled(&self) -> bool {
+                false
+            }
+        }
+        self.compute_job(prepared, &Report(progress))
+    }
+
+    fn compute_job(
+        &self,
+        prepared: &CostedKey,
+        job: &dyn JobProgress,
+    ) -> Result<Table, ComputeError> {
+        let p = plan(prepared)?;
+        Ok(build_in_groups(&p, WAVELENGTHS_AT_ONCE, job)?.table)
+    }
+}
+
+/// The plan of a prepared key (the optics request and its estimate).
+pub fn plan(prepared: &CostedKey) -> Result<TablePlan, ComputeError> {
+    glory_request::prepare_key(prepared.key.clone()).map_err(|e| ComputeError {
+        message: e.to_string(),
+        pointer: Some(e.pointer),
+    })
+}
+
+/// A table built in groups, with the builder's count of work for each wavelength.
+#[derive(Debug)]
+pub struct GroupedBuild {
+    pub table: Table,
+    /// `WavelengthResult::work` of each wavelength, in order.
+    pub work: Vec<f64>,
+}
+
+/// `req` restricted to the wavelengths `r`.
+fn restricted(req: &TableRequest, r: Range<usize>) -> TableRequest {
+    TableRequest {
+        wavelengths_nm: req.wavelengths_nm[r].to_vec(),
+        ..req.clone()
+    }
+}
+
+/// Builds `p` `group` wavelengths at a time (see the module docs), reporting progress and
+/// stopping when cancelled.
+pub fn build_in_groups(
+    p: &TablePlan,
+    group: usize,
+    job: &dyn JobProgress,
+) -> Result<GroupedBuild, ComputeError> {
+    let req = &p.request;
+    let nw = req.wavelengths_nm.len();
+    let group = group.max(1);
+    let ranges: Vec<Range<usize>> = (0..nw)
+        .step_by(group)
+        .map(|s| s..(s + group).min(nw))
+        .collect();
+    let optics_err = |e: glory_optics::OpticsError| ComputeError::new(e.to_string());
+    // The estimated work of each group (at least 1 unit, so that shares are defined).
+    let estimated: Vec<f64> = ranges
+        .iter()
+        .map(|r| {
+            restricted(req, r.clone())
+                .estimate()
+                .map(|e| e.term_angle_products)
+                .map_err(optics_err)
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .map(|u| if u.is_finite() { u.max(1.0) } else { 1.0 })
+        .collect();
+    // Work counted so far, and what the estimate said it would be: their ratio scales the
+    // estimate of the rest.
+    let (mut done, mut done_estimated) = (0.0, 0.0);
+    let mut wavelengths = Vec::with_capacity(nw);
+    let mut moments = None;
+    for (i, r) in ranges.iter().enumerate() {
+        if job.cancelled() {
+            return Err(ComputeError::new("the job was cancelled"));
+        }
+        let scale = if done_estimated > 0.0 {
+            done / done_estimated
+        } else {
+            1.0
+        };
+        let total = done + scale * estimated[i..].iter().sum::<f64>();
+        let t = polydisperse::build(&restricted(req, r.clone()), &|f: f64| {
+            job.report((done + f.clamp(0.0, 1.0) * scale * estimated[i]) / total)
+        })
+        .map_err(optics_err)?;
+        done += t.wavelengths.iter().map(|w| w.work).sum::<f64>();
+        done_estimated += estimated[i];
+        let left = done / done_estimated * estimated[i + 1..].iter().sum::<f64>();
+        job.report(done / (done + left));
+        moments.get_or_insert(t.moments);
+        wavelengths.extend(t.wavelengths);
+    }
+    let moments = match moments {
+        Some(m) => m,
+        None => req.distribution.moments().map_err(optics_err)?,
+    };
+    let work = wavelengths.iter().map(|w| w.work).collect();
+    let error_estimate = wavelengths
+        .iter()
+        .map(|w| w.error_estimate)
+        .fold(0.0, f64::max);
+    let table = glory_request::to_format(
+        p,
+        &SizeAveragedTable {
+            wavelengths,
+            moments,
+            error_estimate,
+        },
+    );
+    Ok(GroupedBuild { table, work })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glory_format::{EncodeOptions, encode};
+    use std::sync::Mutex;
+
+    struct Recorder(Mutex<Vec<f64>>);
+    impl JobProgress for Recorder {
+        fn report(&self, f: f64) {
+            self.0.lock().unwrap().push(f);
+        }
+        fn cancelled(&self) -> bool {
+            false
+        }
+    }
+
+    fn spec(wavelengths: &str, angles: &str) -> TableSpec {
+        serde_json::from_value(serde_json::json!({
+            "distribution": "gamma:reff_um=4,veff=0.1",
+            "wavelengths_nm": wavelengths,
+            "angles_deg": angles,
+            "index": "water",
+            "tolerance": 1e-3,
+        }))
+        .unwrap()
+    }
+
+    /// The grouped build gives the one-build table, byte for byte, at every group size.
+    #[test]
+    fn grouped_build_equals_one_build() {
+        let p = glory_request::prepare(&spec("400:700:5", "150:180:61")).unwrap();
+        let one = encode(
+            &glory_request::build(&p, &|_| {}).unwrap(),
+            &EncodeOptions::default(),
+        )
+        .unwrap();
+        for group in [1, 2, 3, 5] {
+            let r = Recorder(Mutex::new(Vec::new()));
+            let g = build_in_groups(&p, group, &r).unwrap();
+            let bytes = encode(&g.table, &EncodeOptions::default()).unwrap();
+            assert!(bytes == one, "group size {group}: the table differs");
+        }
+    }
+
+    /// The fraction reported after each group is the share of the work done: the builder's own
+    /// counts of the wavelengths finished, over the total it counted once the build was over,
+    /// within 0.1 (what the estimate of the wavelengths left can miss by).
+    #[test]
+    fn reported_fraction_follows_the_work_done() {
+        let p = glory_request::prepare(&spec("400:700:8", "150:180:31")).unwrap();
+        let r = Recorder(Mutex::new(Vec::new()));
+        let g = build_in_groups(&p, 2, &r).unwrap();
+        let total: f64 = g.work.iter().sum();
+        let reports = r.0.into_inner().unwrap();
+        assert!(
+            reports.iter().all(|f| (0.0..=1.0).contains(f)),
+            "{reports:?}"
+        );
+        assert_eq!(*reports.last().unwrap(), 1.0);
+        let est: Vec<f64> = (0..4)
+            .map(|i| {
+                restricted(&p.request, 2 * i..2 * i + 2)
+                    .estimate()
+                    .unwrap()
+                    .term_angle_products
+            })
+            .collect();
+        let (mut done, mut done_est) = (0.0, 0.0);
+        for i in 0..4 {
+            done += g.work[2 * i] + g.work[2 * i + 1];
+            done_est += est[i];
+            let left = done / done_est * est[i + 1..].iter().sum::<f64>();
+            let reported = done / (done + left);
+            assert!(
+                reports.contains(&reported),
+                "group {i}: {reported} not reported: {reports:?}"
+            );
+            let truth = done / total;
+            assert!(
+                (reported - truth).abs() <= 0.1,
+                "group {i}: reported {reported:.3}, work done {truth:.3}"
+            );
+        }
+        // Work, not a clock or a count of wavelengths: the first group (the shortest wavelengths)
+        // holds more than its quarter of the work.
+        let first = (g.work[0] + g.work[1]) / total;
+        assert!(first > 0.25, "the first group is {first:.3} of the work");
     }
 }

@@ -24,6 +24,26 @@ pub trait TableSource: Send + Sync + 'static {
         prepared: &CostedKey,
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<Table, ComputeError>;
+
+    /// [`TableSource::compute`] for a job: progress through `job`, which also says when the job
+    /// has been cancelled. A source that can stop between parts of its work checks
+    /// [`JobProgress::cancelled`] there; every source stops at its next progress report anyway
+    /// (the service's [`JobProgress::report`] unwinds a cancelled computation, see `jobs.rs`).
+    fn compute_job(
+        &self,
+        prepared: &CostedKey,
+        job: &dyn JobProgress,
+    ) -> Result<Table, ComputeError> {
+        self.compute(prepared, &|f| job.report(f))
+    }
+}
+
+/// What a computation reports to, and learns from, its job.
+pub trait JobProgress: Sync {
+    /// The fraction of the work done, in [0, 1].
+    fn report(&self, fraction: f64);
+    /// True once the job is cancelled: the computation should stop.
+    fn cancelled(&self) -> bool;
 }
 
 /// A table key checked by a source: what to compute, its id, and what it will cost.
