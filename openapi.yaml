@@ -95,6 +95,12 @@ paths:
           $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
+        '409':
+          description: The table's job was cancelled while the request waited for it.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           $ref: '#/components/responses/Problem'
         '422':
@@ -180,15 +186,27 @@ paths:
         '503':
           description: The store is unavailable.
   /v1/jobs/{job}:
+    parameters:
+      - name: job
+        in: path
+        required: true
+        description: |
+          The job's id, which is the id of the table it computes (64 lowercase hex digits): a
+          client that knows the table id knows its job's URL.
+        schema:
+          type: string
     get:
       operationId: getJob
-      summary: The state of a computation started by POST /v1/luts.
-      parameters:
-        - name: job
-          in: path
-          required: true
-          schema:
-            type: string
+      summary: The state of a computation started by POST /v1/luts or a picture.
+      description: |
+        Every replica on the same store answers for every job, while it runs (from the job's
+        record in the store, which the computing replica renews) and after (`done` once the
+        table is stored; `failed` or `cancelled` records are kept). `fraction` is the share of
+        the work done by the builder's own counts; `eta_seconds` the time left at the measured
+        rate (before any progress: the estimate less the time elapsed, at least 1 s). Polling a
+        job counts as interest in it: a job nobody waits for or polls is cancelled after the
+        server's grace period (60 s by default). A job whose computing replica died is taken
+        over by another replica once its lease expires (15 s by default), polls included.
       responses:
         '200':
           description: The job's state.
@@ -203,6 +221,48 @@ paths:
         '414':
           $ref: '#/components/responses/Problem'
         '431':
+          $ref: '#/components/responses/Problem'
+        '503':
+          $ref: '#/components/responses/Problem'
+    delete:
+      operationId: cancelJob
+      summary: Cancel a computation.
+      security:
+        - {}
+        - bearerAuth: []
+      description: |
+        Allowed to whoever may start one (the bearer token, when the server has one). The
+        computing replica stops at its next progress report (at most one group of two
+        wavelengths); the job's state then becomes `cancelled`, and requests waiting for the
+        table get a 409 problem of type `urn:glory:problem:cancelled`. Any replica takes the
+        request: one that does not compute the table leaves a cancel mark in the store, which the
+        computing replica reads when it renews its lease.
+      responses:
+        '202':
+          description: Cancellation requested; the job as it is now.
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: '#/components/schemas/JobStatus'
+                  - type: object
+                    required: [cancel_requested]
+                    properties:
+                      cancel_requested:
+                        type: boolean
+        '401':
+          $ref: '#/components/responses/Problem'
+        '404':
+          $ref: '#/components/responses/Problem'
+        '408':
+          $ref: '#/components/responses/Problem'
+        '409':
+          $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
+        '503':
           $ref: '#/components/responses/Problem'
   /v1/render.png:
     get:
@@ -774,18 +834,20 @@ components:
           type: string
         state:
           type: string
-          enum: [queued, running, done, failed]
+          enum: [queued, running, done, failed, cancelled]
     JobStatus:
       type: object
       required: [id, job, state, fraction, eta_seconds]
       properties:
         id:
+          description: The table's id (also the job's).
           type: string
         job:
+          description: The job's URL, `/v1/jobs/{id}`.
           type: string
         state:
           type: string
-          enum: [queued, running, done, failed]
+          enum: [queued, running, done, failed, cancelled]
         fraction:
           type: number
           minimum: 0
@@ -797,7 +859,7 @@ components:
           description: The table's URL, once done.
           type: string
         error:
-          description: Why the computation failed.
+          description: Why the computation failed or was cancelled.
           type: string
     Problem:
       type: object

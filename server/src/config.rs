@@ -67,6 +67,17 @@ pub struct Config {
     #[arg(long, env = "GLORY_SHUTDOWN_GRACE_S", default_value_t = 30.0)]
     pub shutdown_grace_s: f64,
 
+    /// Seconds a replica's claim on a table it computes holds without renewal (renewed every
+    /// third of it); when its owner dies, another replica takes the computation over this long
+    /// after the last renewal. Keep it well above the store's latency and the replicas' clock skew.
+    #[arg(long, env = "GLORY_LEASE_S", default_value_t = 15.0)]
+    pub lease_s: f64,
+
+    /// Seconds a job may go with nobody waiting for it or asking about it (polls, retried
+    /// pictures) before it is cancelled.
+    #[arg(long, env = "GLORY_JOB_GRACE_S", default_value_t = 60.0)]
+    pub job_grace_s: f64,
+
     /// Bearer token required by the computing routes (POST /v1/luts); GETs stay public. Unset or
     /// empty: no token is checked. Prefer the environment variable (a flag shows in `ps`).
     #[arg(long, env = "GLORY_AUTH_TOKEN", hide_env_values = true)]
@@ -104,6 +115,16 @@ impl Config {
     /// [`Config::header_read_timeout_s`] as a duration.
     pub fn header_read_timeout(&self) -> Duration {
         secs(self.header_read_timeout_s)
+    }
+
+    /// [`Config::lease_s`] as a duration.
+    pub fn lease(&self) -> Duration {
+        secs(self.lease_s)
+    }
+
+    /// [`Config::job_grace_s`] as a duration.
+    pub fn job_grace(&self) -> Duration {
+        secs(self.job_grace_s)
     }
 
     /// [`Config::shutdown_grace_s`] as a duration.

@@ -1,34 +1,57 @@
-//! Computations: one per table id, shared by everyone who asks, on a bounded pool.
+//! Computations: one per table id across every replica on a store, shared by everyone who asks,
+//! on a bounded pool; their jobs readable from any replica.
 //!
-//! **Singleflight.** [`Jobs::join_or_start`] either joins the computation already running for an
-//! id or starts one; every waiter gets the same result. The computation runs in its own task, so
-//! a client that disconnects cancels nothing for the others, and the result is written to the
-//! store and the memory cache *before* the computation stops being findable here, so a request
-//! that arrives in between finds it in one place or the other.
+//! **The job id is the table id.** `POST /v1/luts` answers `202` with `/v1/jobs/{id}`, `id` the
+//! table's; any replica can answer that URL, during the computation (from the job's record in the
+//! shared store, `claims.rs`) and after it (the table is stored: `done`).
+//!
+//! **Singleflight, in the process and across the set.** [`Jobs::join_or_start`] either joins the
+//! flight this process has for the id or starts one. A flight first claims the table in the store
+//! ([`claims::acquire`]): the replica that creates the claim computes (its *owner*); a replica that
+//! finds a live claim *follows* it, reading the record for progress and the store for the table,
+//! and takes the computation over if the claim's lease expires (its owner died). Every waiter gets
+//! the same result. With the store down nothing can be claimed, and the table is computed here.
+//! The computation runs in its own task, so a client that disconnects cancels nothing for the
+//! others, and the result is written to the store and the memory cache *before* the flight stops
+//! being findable here, so a request that arrives in between finds it in one place or the other.
 //!
 //! **The pool.** At most `workers` computations run at once; at most `max_queue` more wait.
 //! Beyond that, a new computation is refused ([`PoolFull`], 503 with `Retry-After`). Joining a
-//! computation that already exists is always allowed.
+//! computation that already exists is always allowed; following one takes no worker.
 //!
-//! **Job records.** Each computation has a [`Job`]: state (queued, running, done, failed),
-//! fraction done, estimated time left, and the table's URL when done. Records of finished jobs
-//! are kept for the most recent [`MAX_FINISHED_RECORDS`] and hold no table.
+//! **Cancellation.** A job is cancelled by `DELETE /v1/jobs/{id}` (on any replica: one that does
+//! not own it writes a cancel mark the owner reads when it renews its lease), and when nobody has
+//! waited for or asked about it for the grace period (`--job-grace-s`; followers pass their
+//! clients' interest on to the owner through the store). The computation stops at its next
+//! progress report or group of wavelengths ([`JobProgress`]); the record says `cancelled`.
+//!
+//! **Progress.** The fraction is the source's (the builder's counts of work done, `lut_source.rs`);
+//! the time left is the measured rate, the running time × (1 − f) / f, once there is any progress,
+//! and before that the estimate less the running time, never below one second while it runs.
+//!
+//! Records of finished jobs are kept here for the most recent [`MAX_FINISHED_RECORDS`] and hold no
+//! table.
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use bytes::Bytes;
-use glory_format::{EncodeOptions, TableId, encode};
-use tokio::sync::{Semaphore, watch};
+use glory_format::{EncodeOptions, TableId, TableKey, encode};
+use tokio::sync::{Notify, Semaphore, watch};
 
 use crate::AppState;
 use crate::cache::CachedTable;
-use crate::source::{ComputeError, CostedKey};
+use crate::claims::{self, Acquired, Claim, Record};
+use crate::source::{ComputeError, CostedKey, JobProgress};
 
 /// Finished job records kept for polling.
 pub const MAX_FINISHED_RECORDS: usize = 10_000;
+
+/// The problem type of a request whose job was cancelled.
+pub const CANCELLED: &str = "urn:glory:problem:cancelled";
 
 /// Where a job is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,6 +60,7 @@ pub enum JobState {
     Running,
     Done,
     Failed,
+    Cancelled,
 }
 
 impl JobState {
@@ -47,7 +71,20 @@ impl JobState {
             JobState::Running => "running",
             JobState::Done => "done",
             JobState::Failed => "failed",
+            JobState::Cancelled => "cancelled",
         }
+    }
+
+    /// The state named `s` (a record's), `None` for an unknown name.
+    pub fn parse(s: &str) -> Option<JobState> {
+        Some(match s {
+            "queued" => JobState::Queued,
+            "running" => JobState::Running,
+            "done" => JobState::Done,
+            "failed" => JobState::Failed,
+            "cancelled" => JobState::Cancelled,
+            _ => return None,
+        })
     }
 }
 
@@ -58,6 +95,8 @@ pub enum Failure {
     Compute(ComputeError),
     /// The source panicked or returned a table that does not encode: a bug, logged.
     Internal(String),
+    /// The job was cancelled (`DELETE`, or nobody waited for it any more).
+    Cancelled(String),
 }
 
 impl std::fmt::Display for Failure {
@@ -65,6 +104,7 @@ impl std::fmt::Display for Failure {
         match self {
             Failure::Compute(e) => write!(f, "{e}"),
             Failure::Internal(e) => write!(f, "internal error: {e}"),
+            Failure::Cancelled(why) => write!(f, "cancelled: {why}"),
         }
     }
 }
@@ -72,17 +112,38 @@ impl std::fmt::Display for Failure {
 /// What waiters receive.
 pub type Outcome = Result<Arc<CachedTable>, Failure>;
 
-/// One computation's record.
+/// This process's part in a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Not yet known (claiming).
+    Claiming,
+    /// It computes, holding the claim.
+    Owner,
+    /// It computes without a claim (the store did not answer).
+    Unclaimed,
+    /// Another replica computes; this one reads its record.
+    Follower,
+}
+
+/// One computation's record, here.
 #[derive(Debug)]
 pub struct Job {
-    /// The job id (a UUID), as in `/v1/jobs/{id}`.
+    /// The job id: the table id, as in `/v1/jobs/{id}`.
     pub id: String,
     /// The table it computes.
     pub table_id: TableId,
+    /// The table's key.
+    pub key: TableKey,
     /// The source's estimate, seconds.
     pub estimated_seconds: f64,
     progress: AtomicU64,
     status: Mutex<Status>,
+    cancel: AtomicBool,
+    cancel_notify: Notify,
+    /// Requests waiting for the outcome now.
+    waiters: AtomicUsize,
+    /// When someone last asked about it (joined, polled, or stopped waiting).
+    last_interest: Mutex<Instant>,
 }
 
 #[derive(Debug)]
@@ -90,6 +151,11 @@ struct Status {
     state: JobState,
     started: Option<Instant>,
     error: Option<String>,
+    role: Role,
+    /// A followed job's time left, from its record.
+    remote_eta: Option<f64>,
+    /// Why it was cancelled.
+    cancel_reason: Option<String>,
 }
 
 /// A snapshot of a job, for `GET /v1/jobs/{id}`.
@@ -103,18 +169,64 @@ pub struct JobView {
     pub error: Option<String>,
 }
 
+impl JobView {
+    /// The view of a job's record in the store.
+    pub fn of_record(r: &Record, id: &TableId) -> JobView {
+        let state = JobState::parse(&r.state).unwrap_or(JobState::Queued);
+        let done = state == JobState::Done;
+        // A claim whose lease has expired waits for a replica to take it over.
+        let state = if state == JobState::Running && !r.is_live(claims::now_ms()) {
+            JobState::Queued
+        } else {
+            state
+        };
+        JobView {
+            id: id.to_string(),
+            table_id: id.clone(),
+            state,
+            fraction: if done { 1.0 } else { finite_unit(r.fraction) },
+            eta_seconds: if r.is_final() {
+                0.0
+            } else {
+                finite_nonneg(r.eta_seconds)
+            },
+            error: r.error.clone(),
+        }
+    }
+
+    /// The view of a stored table's (finished) job.
+    pub fn done(id: &TableId) -> JobView {
+        JobView {
+            id: id.to_string(),
+            table_id: id.clone(),
+            state: JobState::Done,
+            fraction: 1.0,
+            eta_seconds: 0.0,
+            error: None,
+        }
+    }
+}
+
 impl Job {
     fn new(prepared: &CostedKey) -> Job {
         Job {
-            id: uuid::Uuid::new_v4().to_string(),
+            id: prepared.id.to_string(),
             table_id: prepared.id.clone(),
+            key: prepared.key.clone(),
             estimated_seconds: finite_nonneg(prepared.estimated_seconds),
             progress: AtomicU64::new(0f64.to_bits()),
             status: Mutex::new(Status {
                 state: JobState::Queued,
                 started: None,
                 error: None,
+                role: Role::Claiming,
+                remote_eta: None,
+                cancel_reason: None,
             }),
+            cancel: AtomicBool::new(false),
+            cancel_notify: Notify::new(),
+            waiters: AtomicUsize::new(0),
+            last_interest: Mutex::new(Instant::now()),
         }
     }
 
@@ -123,11 +235,7 @@ impl Job {
     }
 
     fn set_progress(&self, f: f64) {
-        let f = if f.is_finite() {
-            f.clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let f = finite_unit(f);
         // Progress only moves forward.
         let _ = self
             .progress
@@ -146,21 +254,21 @@ impl Job {
         self.status().state
     }
 
-    /// Seconds left: from the progress rate once there is some, else from the estimate.
+    /// This process's part in it.
+    pub fn role(&self) -> Role {
+        self.status().role
+    }
+
+    /// Seconds left: see the module docs.
     pub fn eta_seconds(&self) -> f64 {
         let s = self.status();
         match s.state {
-            JobState::Done | JobState::Failed => 0.0,
+            JobState::Done | JobState::Failed | JobState::Cancelled => 0.0,
+            _ if s.role == Role::Follower => s.remote_eta.unwrap_or(self.estimated_seconds),
             JobState::Queued => self.estimated_seconds,
             JobState::Running => {
                 let elapsed = s.started.map_or(0.0, |t| t.elapsed().as_secs_f64());
-                let f = self.fraction();
-                let eta = if f >= 0.05 {
-                    elapsed * (1.0 - f) / f
-                } else {
-                    self.estimated_seconds - elapsed
-                };
-                finite_nonneg(eta)
+                eta(self.fraction(), elapsed, self.estimated_seconds)
             }
         }
     }
@@ -184,10 +292,107 @@ impl Job {
             error,
         }
     }
+
+    /// Someone asked about the job now.
+    pub fn touch(&self) {
+        *self.last_interest.lock().unwrap_or_else(|e| e.into_inner()) = Instant::now();
+    }
+
+    /// Whether anyone waits for it, or asked about it within `grace`.
+    fn wanted(&self, grace: Duration) -> bool {
+        self.waiters.load(Ordering::Relaxed) > 0
+            || self
+                .last_interest
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .elapsed()
+                < grace
+    }
+
+    /// Asks the computation to stop (it does at its next progress report).
+    pub fn request_cancel(&self, reason: &str) {
+        {
+            let mut s = self.status();
+            if s.cancel_reason.is_none() {
+                s.cancel_reason = Some(reason.to_string());
+            }
+        }
+        self.cancel.store(true, Ordering::Relaxed);
+        self.cancel_notify.notify_waiters();
+    }
+
+    /// Whether cancellation was asked for.
+    pub fn cancel_requested(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    fn cancel_reason(&self) -> String {
+        self.status()
+            .cancel_reason
+            .clone()
+            .unwrap_or_else(|| "cancelled".into())
+    }
+
+    fn set_role(&self, role: Role) {
+        self.status().role = role;
+    }
+
+    /// Takes a followed job's state and progress from its record.
+    fn follow_record(&self, r: &Record) {
+        self.set_progress(r.fraction);
+        let mut s = self.status();
+        s.role = Role::Follower;
+        if let Some(st) = JobState::parse(&r.state)
+            && matches!(st, JobState::Queued | JobState::Running)
+        {
+            s.state = st;
+        }
+        s.remote_eta = Some(finite_nonneg(r.eta_seconds));
+    }
+
+    /// The record this replica writes for its claim of generation `generation`.
+    fn record(&self, owner: &str, generation: u64, lease: Duration) -> Record {
+        let view = self.view();
+        let now = claims::now_ms();
+        Record {
+            id: self.id.clone(),
+            generation,
+            owner: owner.to_string(),
+            state: view.state.as_str().to_string(),
+            fraction: view.fraction,
+            eta_seconds: view.eta_seconds,
+            estimated_seconds: self.estimated_seconds,
+            error: view.error,
+            expires_unix_ms: now + lease.as_millis() as u64,
+            updated_unix_ms: now,
+            key: self.key.clone(),
+        }
+    }
+}
+
+/// Seconds left of a running computation `fraction` done after `elapsed` s, estimated at
+/// `estimate` s: the measured rate once there is progress; before, the estimate less the time
+/// elapsed, at least 1 s (it is still running).
+pub fn eta(fraction: f64, elapsed: f64, estimate: f64) -> f64 {
+    let f = finite_unit(fraction);
+    let e = if f > 0.0 {
+        elapsed * (1.0 - f) / f
+    } else {
+        (estimate - elapsed).max(1.0)
+    };
+    finite_nonneg(e)
 }
 
 fn finite_nonneg(x: f64) -> f64 {
     if x.is_finite() { x.max(0.0) } else { 0.0 }
+}
+
+fn finite_unit(x: f64) -> f64 {
+    if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// The pool is full.
@@ -207,9 +412,24 @@ pub struct Flight {
     pub started_here: bool,
 }
 
+/// Counts a waiter while it waits.
+struct Waiting<'a>(&'a Job);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        self.0.waiters.fetch_sub(1, Ordering::Relaxed);
+        // The grace period runs from when the last waiter left.
+        self.0.touch();
+    }
+}
+
 impl Flight {
-    /// Waits for the result. Dropping this future cancels nothing.
+    /// Waits for the result. Dropping this future cancels nothing at once; a job that nobody
+    /// waits for or asks about is cancelled after the grace period.
     pub async fn wait(mut self) -> Outcome {
+        let job = self.job.clone();
+        job.waiters.fetch_add(1, Ordering::Relaxed);
+        let _w = Waiting(&job);
         match self.rx.wait_for(|o| o.is_some()).await {
             Ok(o) => o.clone().expect("waited for Some"),
             // The computing task ended without sending: only if it panicked outside the
@@ -219,39 +439,54 @@ impl Flight {
     }
 }
 
-/// Every computation, running, queued or recently finished.
+/// Every computation, running, queued, followed or recently finished.
 pub struct Jobs {
     workers: Arc<Semaphore>,
     n_workers: usize,
     capacity: usize,
+    lease: Duration,
+    grace: Duration,
+    /// This replica's name in the records it owns.
+    replica: String,
     inner: Mutex<Inner>,
     /// Signalled whenever a computation finishes (for shutdown's drain).
-    idle: tokio::sync::Notify,
+    idle: Notify,
 }
 
 struct Inner {
-    /// Unfinished computations by table id.
+    /// Unfinished flights by table id.
     in_flight: HashMap<TableId, Flight>,
-    /// Every kept record by job id.
+    /// Kept records of finished jobs by job id.
     records: HashMap<String, Arc<Job>>,
     /// Finished job ids, oldest first.
     finished: VecDeque<String>,
 }
 
 impl Jobs {
-    /// A pool of `workers` (at least 1) with room for `max_queue` waiting computations.
-    pub fn new(workers: usize, max_queue: usize) -> Jobs {
+    /// A pool of `workers` (at least 1) with room for `max_queue` waiting computations; claims
+    /// held for `lease`, jobs cancelled after `grace` without interest; `replica` names this
+    /// process in its records.
+    pub fn new(
+        workers: usize,
+        max_queue: usize,
+        lease: Duration,
+        grace: Duration,
+        replica: String,
+    ) -> Jobs {
         let workers = workers.max(1);
         Jobs {
             workers: Arc::new(Semaphore::new(workers)),
             n_workers: workers,
             capacity: workers.saturating_add(max_queue),
+            lease,
+            grace,
+            replica,
             inner: Mutex::new(Inner {
                 in_flight: HashMap::new(),
                 records: HashMap::new(),
                 finished: VecDeque::new(),
             }),
-            idle: tokio::sync::Notify::new(),
+            idle: Notify::new(),
         }
     }
 
@@ -259,25 +494,37 @@ impl Jobs {
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The record of job `id`.
+    /// The job `id` known here: a flight's, or a finished one's kept record.
     pub fn get(&self, id: &str) -> Option<Arc<Job>> {
-        self.lock().records.get(id).cloned()
+        let inner = self.lock();
+        if let Ok(tid) = TableId::parse(id)
+            && let Some(f) = inner.in_flight.get(&tid)
+        {
+            return Some(f.job.clone());
+        }
+        inner.records.get(id).cloned()
     }
 
-    /// The unfinished computation of table `id`, if any.
+    /// The unfinished flight of table `id`, if any (asking counts as interest in it).
     pub fn in_flight(&self, id: &TableId) -> Option<Flight> {
         self.lock().in_flight.get(id).cloned().map(|mut f| {
             f.started_here = false;
+            f.job.touch();
             f
         })
     }
 
-    /// Unfinished computations (running and queued).
+    /// Unfinished flights (running, queued and followed).
     pub fn pending(&self) -> usize {
         self.lock().in_flight.len()
     }
 
-    /// Joins the computation of `prepared.id`, or starts one on `state`'s pool.
+    /// The claim lease.
+    pub fn lease(&self) -> Duration {
+        self.lease
+    }
+
+    /// Joins the flight of `prepared.id`, or starts one on `state`'s pool.
     ///
     /// Checks the memory cache again under the lock, so that a computation that finished since
     /// the caller looked is not repeated: `Ok(Err(entry))` is that cached table.
@@ -290,12 +537,19 @@ impl Jobs {
         if let Some(f) = inner.in_flight.get(&prepared.id) {
             let mut f = f.clone();
             f.started_here = false;
+            f.job.touch();
             return Ok(Ok(f));
         }
         if let Some(entry) = state.cache().get(&prepared.id) {
             return Ok(Err(entry));
         }
-        if inner.in_flight.len() >= self.capacity {
+        // Followed jobs take no worker and no place in the queue.
+        let computing = inner
+            .in_flight
+            .values()
+            .filter(|f| f.job.role() != Role::Follower)
+            .count();
+        if computing >= self.capacity {
             let soonest = inner
                 .in_flight
                 .values()
@@ -318,18 +572,28 @@ impl Jobs {
             started_here: true,
         };
         inner.in_flight.insert(prepared.id.clone(), flight.clone());
-        inner.records.insert(job.id.clone(), job.clone());
+        inner.records.remove(&job.id);
         drop(inner);
-        state.metrics().queue_depth.inc();
         tokio::spawn(run(state.clone(), prepared, job, tx));
         Ok(Ok(flight))
     }
 
-    fn finish(&self, job: &Job, outcome: &Outcome) {
+    fn finish(&self, job: &Arc<Job>, outcome: &Outcome) {
+        let followed = job.role() == Role::Follower;
         {
             let mut s = job.status();
             match outcome {
                 Ok(_) => s.state = JobState::Done,
+                Err(Failure::Cancelled(_)) => {
+                    s.state = JobState::Cancelled;
+                    s.error = Some(
+                        outcome
+                            .as_ref()
+                            .err()
+                            .map(|e| e.to_string())
+                            .unwrap_or_default(),
+                    );
+                }
                 Err(e) => {
                     s.state = JobState::Failed;
                     s.error = Some(e.to_string());
@@ -338,7 +602,13 @@ impl Jobs {
         }
         let mut inner = self.lock();
         inner.in_flight.remove(&job.table_id);
-        inner.finished.push_back(job.id.clone());
+        // A follower that stopped following (nobody here asked any more) keeps no record: the
+        // job goes on elsewhere, and its record is in the store.
+        let stopped_following = followed && matches!(outcome, Err(Failure::Cancelled(_)));
+        if !stopped_following {
+            inner.records.insert(job.id.clone(), job.clone());
+            inner.finished.push_back(job.id.clone());
+        }
         while inner.finished.len() > MAX_FINISHED_RECORDS {
             if let Some(old) = inner.finished.pop_front() {
                 inner.records.remove(&old);
@@ -350,7 +620,7 @@ impl Jobs {
 
     /// Waits until no computation is pending, or `grace` has passed. Returns the number still
     /// pending.
-    pub async fn drain(&self, grace: std::time::Duration) -> usize {
+    pub async fn drain(&self, grace: Duration) -> usize {
         let deadline = tokio::time::Instant::now() + grace;
         loop {
             let notified = self.idle.notified();
@@ -370,26 +640,299 @@ impl Jobs {
     }
 }
 
-/// The computing task: waits for a worker, computes on a blocking thread, encodes, stores,
-/// caches, then tells the waiters.
+/// The flight's task: claims, then computes or follows, then tells the waiters.
 async fn run(
     state: AppState,
     prepared: CostedKey,
     job: Arc<Job>,
     tx: watch::Sender<Option<Outcome>>,
 ) {
+    let outcome = drive(&state, &prepared, &job).await;
+    state.jobs().finish(&job, &outcome);
+    // Receivers may all be gone (every client left); that is fine.
+    let _ = tx.send(Some(outcome));
+}
+
+async fn drive(state: &AppState, prepared: &CostedKey, job: &Arc<Job>) -> Outcome {
+    let jobs = state.jobs();
+    let store = state.store();
+    let lease = jobs.lease;
+    let mut rounds = 0;
+    loop {
+        rounds += 1;
+        if job.cancel_requested() {
+            return Err(Failure::Cancelled(job.cancel_reason()));
+        }
+        let acquired = claims::acquire(store, &prepared.id, |g| {
+            let mut r = job.record(&jobs.replica, g, lease);
+            r.state = JobState::Queued.as_str().into();
+            r
+        })
+        .await;
+        match acquired {
+            Ok(Acquired::Owned(claim)) => {
+                if rounds > 1 {
+                    state.metrics().jobs_taken_over.inc();
+                    tracing::warn!(table = %prepared.id, generation = claim.generation, "took over a computation whose claim had expired");
+                }
+                return compute(state, prepared, job, Some(claim)).await;
+            }
+            Ok(Acquired::Done) => match state.lookup_store(&prepared.id).await {
+                Ok(Some(entry)) => return Ok(entry),
+                // Removed as corrupt, or unreadable: compute it (a few rounds at most).
+                _ if rounds < 3 => continue,
+                _ => return compute(state, prepared, job, None).await,
+            },
+            Ok(Acquired::Live(record)) => {
+                if rounds == 1 {
+                    state.metrics().jobs_followed.inc();
+                }
+                tracing::info!(table = %prepared.id, owner = %record.owner, generation = record.generation, "following the computation of another replica");
+                if let Some(outcome) = follow(state, job, *record).await {
+                    return outcome;
+                }
+                // The claim expired (or vanished): claim it again.
+            }
+            Err(e) => {
+                state.metrics().store_errors.inc();
+                tracing::warn!(table = %prepared.id, error = %crate::store::error_chain(&e), "cannot claim the table in the store; computing it here unclaimed");
+                return compute(state, prepared, job, None).await;
+            }
+        }
+    }
+}
+
+/// Follows another replica's computation of `job`'s table until the table is stored (the
+/// outcome), the job ends (failed, cancelled), or the claim expires or vanishes (`None`: claim it
+/// again).
+async fn follow(state: &AppState, job: &Arc<Job>, mut record: Record) -> Option<Outcome> {
+    let jobs = state.jobs();
+    let store = state.store();
+    let id = &job.table_id;
+    job.follow_record(&record);
+    let mut cancel_sent = false;
+    let mut interest_sent: Option<Instant> = None;
+    let mut store_failing_since: Option<Instant> = None;
+    loop {
+        tokio::time::sleep(claims::poll_every(jobs.lease)).await;
+        if !job.wanted(jobs.grace) {
+            return Some(Err(Failure::Cancelled(
+                "nobody here waits for it any more".into(),
+            )));
+        }
+        let read = async {
+            if store.exists(id).await? {
+                return Ok::<_, crate::StoreError>(Err(()));
+            }
+            Ok(Ok(claims::latest(store, id).await?))
+        };
+        match read.await {
+            Ok(Err(())) => match state.lookup_store(id).await {
+                Ok(Some(entry)) => return Some(Ok(entry)),
+                _ => return None,
+            },
+            Ok(Ok(Some(r))) => {
+                store_failing_since = None;
+                record = r;
+                job.follow_record(&record);
+                match JobState::parse(&record.state) {
+                    Some(JobState::Failed) => {
+                        return Some(Err(Failure::Compute(ComputeError::new(
+                            record.error.clone().unwrap_or_else(|| "failed".into()),
+                        ))));
+                    }
+                    Some(JobState::Cancelled) => {
+                        return Some(Err(Failure::Cancelled(
+                            record.error.clone().unwrap_or_else(|| "cancelled".into()),
+                        )));
+                    }
+                    _ => {}
+                }
+                if !record.is_live(claims::now_ms()) {
+                    if job.cancel_requested() {
+                        return Some(Err(Failure::Cancelled(job.cancel_reason())));
+                    }
+                    return None;
+                }
+            }
+            Ok(Ok(None)) => return None,
+            Err(e) => {
+                let since = *store_failing_since.get_or_insert_with(Instant::now);
+                tracing::debug!(table = %id, error = %e, "cannot read the followed job");
+                // The store gone for longer than a lease: nobody can finish it there.
+                if since.elapsed() > jobs.lease {
+                    return None;
+                }
+                continue;
+            }
+        }
+        if job.cancel_requested() && !cancel_sent {
+            cancel_sent = claims::request_cancel(store, id, record.generation)
+                .await
+                .is_ok();
+        }
+        if interest_sent.is_none_or(|t| t.elapsed() >= claims::renew_every(jobs.lease)) {
+            let _ = claims::note_interest(store, id).await;
+            interest_sent = Some(Instant::now());
+        }
+    }
+}
+
+/// The panic payload with which a cancelled computation unwinds from its progress report (no
+/// panic hook runs for it: `resume_unwind`).
+struct Cancelled;
+
+/// The progress and cancellation a computation sees.
+struct Control(Arc<Job>);
+
+impl JobProgress for Control {
+    fn report(&self, fraction: f64) {
+        self.0.set_progress(fraction);
+        if self.0.cancel_requested() {
+            std::panic::resume_unwind(Box::new(Cancelled));
+        }
+    }
+    fn cancelled(&self) -> bool {
+        self.0.cancel_requested()
+    }
+}
+
+/// Computes `prepared` here: waits for a worker, computes on a blocking thread, encodes, stores,
+/// caches; meanwhile renews the claim, if any, and watches for cancellation.
+async fn compute(
+    state: &AppState,
+    prepared: &CostedKey,
+    job: &Arc<Job>,
+    claim: Option<Claim>,
+) -> Outcome {
     let jobs = state.jobs();
     let metrics = state.metrics().clone();
+    job.set_role(if claim.is_some() {
+        Role::Owner
+    } else {
+        Role::Unclaimed
+    });
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let supervisor = tokio::spawn(supervise(
+        state.clone(),
+        job.clone(),
+        claim.clone(),
+        stop_rx,
+    ));
+    metrics.queue_depth.inc();
     // The semaphore is never closed, so acquiring only fails if it were.
-    let permit = jobs.workers.clone().acquire_owned().await;
+    let cancelled = job.cancel_notify.notified();
+    let permit = if job.cancel_requested() {
+        None
+    } else {
+        tokio::select! {
+            p = jobs.workers.clone().acquire_owned() => p.ok(),
+            _ = cancelled => None,
+        }
+    };
     metrics.queue_depth.dec();
+    let outcome = match permit {
+        Some(permit) if !job.cancel_requested() => {
+            let o = compute_with(state, prepared, job).await;
+            drop(permit);
+            o
+        }
+        _ => Err(Failure::Cancelled(job.cancel_reason())),
+    };
+    let _ = stop_tx.send(true);
+    let _ = supervisor.await;
+    if let Some(claim) = &claim {
+        let store = state.store();
+        let final_state = match &outcome {
+            Ok(entry) if entry.stored => {
+                if let Err(e) = claims::clear(store, &prepared.id).await {
+                    tracing::warn!(table = %prepared.id, error = %e, "could not remove the finished job's claims");
+                }
+                None
+            }
+            // Computed but not stored: the claim expires and the next to ask computes it again
+            // once the store takes writes.
+            Ok(_) => None,
+            Err(Failure::Cancelled(why)) => Some((JobState::Cancelled, why.clone())),
+            Err(e) => Some((JobState::Failed, e.to_string())),
+        };
+        if let Some((st, why)) = final_state {
+            let mut r = job.record(&jobs.replica, claim.generation, Duration::ZERO);
+            r.state = st.as_str().into();
+            r.error = Some(why);
+            if let Err(e) = claims::write(store, claim, &r).await {
+                tracing::warn!(table = %prepared.id, error = %e, "could not record the job's end");
+            }
+        }
+    }
+    if let Err(Failure::Cancelled(why)) = &outcome {
+        metrics.jobs_cancelled.inc();
+        tracing::info!(table = %prepared.id, reason = %why, "job cancelled");
+    }
+    outcome
+}
+
+/// While `job` waits or computes here: renews its claim (with its progress), notices a claim
+/// lost to another replica, a cancel mark, interest from other replicas, and cancels the job when
+/// nobody wants it for the grace period.
+async fn supervise(
+    state: AppState,
+    job: Arc<Job>,
+    mut claim: Option<Claim>,
+    mut stop: watch::Receiver<bool>,
+) {
+    let jobs = state.jobs();
+    let store = state.store();
+    let mut interest_seen = None;
+    loop {
+        let tick = tokio::time::sleep(claims::renew_every(jobs.lease));
+        tokio::select! {
+            _ = tick => {}
+            _ = stop.wait_for(|s| *s) => return,
+        }
+        if !job.wanted(jobs.grace) && !job.cancel_requested() {
+            tracing::info!(table = %job.table_id, grace_s = jobs.grace.as_secs_f64(), "nobody waits for the job or asks about it: cancelling");
+            job.request_cancel("nobody waited for it or asked about it");
+        }
+        let Some(c) = &claim else { continue };
+        // The claim's generation is this replica's alone to write: renewing is a plain write.
+        let r = job.record(&jobs.replica, c.generation, jobs.lease);
+        if let Err(e) = claims::write(store, c, &r).await {
+            tracing::warn!(table = %job.table_id, error = %e, "could not renew the claim");
+        }
+        match claims::scan(store, &job.table_id).await {
+            Ok(f) => {
+                if f.latest.is_some_and(|g| g > c.generation) {
+                    state.metrics().claims_lost.inc();
+                    tracing::warn!(table = %job.table_id, generation = c.generation, "another replica took the claim over; finishing without renewing it");
+                    claim = None;
+                    continue;
+                }
+                if f.cancelled.contains(&c.generation) && !job.cancel_requested() {
+                    job.request_cancel("cancelled by a request to another replica");
+                }
+                if f.interest.is_some() && f.interest != interest_seen {
+                    if interest_seen.is_some() {
+                        job.touch();
+                    }
+                    interest_seen = f.interest;
+                }
+            }
+            Err(e) => tracing::debug!(table = %job.table_id, error = %e, "cannot read the claims"),
+        }
+    }
+}
+
+/// The computation proper, holding a worker.
+async fn compute_with(state: &AppState, prepared: &CostedKey, job: &Arc<Job>) -> Outcome {
+    let metrics = state.metrics().clone();
     metrics.running.inc();
     {
         let mut s = job.status();
         s.state = JobState::Running;
         s.started = Some(Instant::now());
     }
-    let span = tracing::info_span!("compute", table = %prepared.id, job = %job.id);
+    let span = tracing::info_span!("compute", table = %prepared.id);
     let started = Instant::now();
     let source = state.source();
     let job2 = job.clone();
@@ -401,10 +944,16 @@ async fn run(
             cost_units = prepared2.cost_units,
             "computing"
         );
-        let progress = |f: f64| job2.set_progress(f);
-        let table = source
-            .compute(&prepared2, &progress)
-            .map_err(Failure::Compute)?;
+        let control = Control(job2.clone());
+        let computed = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            source.compute_job(&prepared2, &control)
+        }));
+        let table = match computed {
+            Ok(Ok(t)) => t,
+            _ if job2.cancel_requested() => return Err(Failure::Cancelled(job2.cancel_reason())),
+            Ok(Err(e)) => return Err(Failure::Compute(e)),
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
         if table.id != prepared2.id {
             return Err(Failure::Internal(format!(
                 "the source returned table {} for key {}",
@@ -416,12 +965,11 @@ async fn run(
         Ok((table.narrowed(), Bytes::from(bytes)))
     })
     .await;
-    drop(permit);
     metrics.running.dec();
     let seconds = started.elapsed().as_secs_f64();
     metrics.compute_seconds.inc_by(seconds);
     metrics.compute_duration.observe(seconds);
-    let outcome: Outcome = match result {
+    match result {
         Ok(Ok((table, bytes))) => {
             metrics.tables_computed.inc();
             let stored = match state.store().put(&prepared.id, bytes.clone()).await {
@@ -448,14 +996,16 @@ async fn run(
             Ok(entry)
         }
         Ok(Err(f)) => {
-            metrics.compute_failures.inc();
             match &f {
                 Failure::Compute(e) => {
+                    metrics.compute_failures.inc();
                     tracing::warn!(table = %prepared.id, error = %e, "computation refused")
                 }
                 Failure::Internal(e) => {
+                    metrics.compute_failures.inc();
                     tracing::error!(table = %prepared.id, error = %e, "computation failed")
                 }
+                Failure::Cancelled(_) => {}
             }
             Err(f)
         }
@@ -464,8 +1014,22 @@ async fn run(
             tracing::error!(table = %prepared.id, error = %join, "the table source panicked");
             Err(Failure::Internal("the table source panicked".into()))
         }
-    };
-    jobs.finish(&job, &outcome);
-    // Receivers may all be gone (every client left); that is fine.
-    let _ = tx.send(Some(outcome));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_left_is_never_zero_while_running_and_follows_the_rate() {
+        // No progress yet, past the estimate: still at least a second, not 0.
+        assert_eq!(eta(0.0, 50.0, 12.0), 1.0);
+        assert_eq!(eta(0.0, 2.0, 12.0), 10.0);
+        // Below 5 %: from the measured rate, not the estimate.
+        assert!((eta(0.01, 10.0, 1.0) - 990.0).abs() < 1e-9);
+        assert!((eta(0.24, 50.0, 12.0) - 50.0 * 0.76 / 0.24).abs() < 1e-9);
+        assert_eq!(eta(1.0, 5.0, 1.0), 0.0);
+        assert_eq!(eta(f64::NAN, 5.0, 10.0), 5.0);
+    }
 }

@@ -17,11 +17,13 @@
 //!
 //! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
 //! header-read timeout, the head limits), [`auth`] (the optional bearer token),
-//! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`], [`metrics`], [`routes`] (one file
+//! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`] (computations and their jobs),
+//! [`claims`] (which replica computes a table, and the job records in the store), [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod auth;
 pub mod cache;
+pub mod claims;
 pub mod config;
 pub mod conn;
 pub mod jobs;
@@ -77,7 +79,13 @@ impl AppState {
         let budget = usize::try_from(config.memory_budget_bytes).unwrap_or(usize::MAX);
         AppState(Arc::new(Inner {
             cache: MemoryCache::new(budget),
-            jobs: Jobs::new(config.workers, config.max_queue),
+            jobs: Jobs::new(
+                config.workers,
+                config.max_queue,
+                config.lease(),
+                config.job_grace(),
+                replica_name(&config),
+            ),
             store,
             source,
             metrics: Arc::new(Metrics::new()),
@@ -203,6 +211,14 @@ impl AppState {
     }
 }
 
+/// This process's name in the job records it writes: the host (`HOSTNAME`, a pod's name in
+/// Kubernetes), the listening address and a random suffix (a restarted replica is another owner).
+fn replica_name(config: &Config) -> String {
+    let host = std::env::var("HOSTNAME").unwrap_or_default();
+    let suffix = uuid::Uuid::new_v4().simple().to_string();
+    format!("{host}/{}/{}", config.listen, &suffix[..8])
+}
+
 /// The router with every route and middleware: what [`serve`] runs and tests drive.
 pub fn app(state: AppState) -> Router {
     let x_request_id = HeaderName::from_static("x-request-id");
@@ -288,9 +304,29 @@ pub async fn serve(config: Config, source: Arc<dyn TableSource>) -> Result<(), S
         .map_err(|e| format!("cannot listen on {listen}: {e}"))?;
     let addr = listener.local_addr().map_err(|e| e.to_string())?;
     tracing::info!(%addr, store = state.store().describe(), workers = state.jobs().workers(), "glory-server listening");
+    check_conditional_create(&state).await;
     serve_on(listener, state, shutdown_signal())
         .await
         .map_err(|e| e.to_string())
+}
+
+/// Checks, once at start, that the store honours conditional creates (claims rely on them), and
+/// says so in the log and in `glory_store_conditional_create`.
+async fn check_conditional_create(state: &AppState) {
+    match state.store().conditional_create_honoured().await {
+        Ok(true) => {
+            state.metrics().conditional_create.set(1);
+            tracing::info!(
+                "the store honours conditional creates: one replica computes each table"
+            );
+        }
+        Ok(false) => tracing::warn!(
+            "the store does not honour conditional creates (If-None-Match): claims cannot exclude each other, and replicas may compute the same table at once (the same bytes)"
+        ),
+        Err(e) => {
+            tracing::warn!(error = %store::error_chain(&e), "cannot check the store's conditional creates now")
+        }
+    }
 }
 
 /// What `main` calls: sets up logging and the runtime, serves, and returns the exit code (1 with

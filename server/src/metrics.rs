@@ -78,6 +78,11 @@ pub struct Metrics {
     pub store_errors: Counter,
     pub tables_not_stored: Counter,
     pub refusals: Family<ReasonLabels, Counter>,
+    pub jobs_followed: Counter,
+    pub jobs_taken_over: Counter,
+    pub claims_lost: Counter,
+    pub jobs_cancelled: Counter,
+    pub conditional_create: Gauge,
     pub memory_bytes: Gauge,
     pub render_requests: Family<OutcomeLabels, Counter>,
     pub render_seconds: Counter<f64, AtomicU64>,
@@ -179,6 +184,36 @@ impl Metrics {
             "Requests refused before computing, by reason",
             refusals.clone(),
         );
+        let jobs_followed = Counter::default();
+        registry.register(
+            "jobs_followed",
+            "Computations this replica followed because another replica held their claim",
+            jobs_followed.clone(),
+        );
+        let jobs_taken_over = Counter::default();
+        registry.register(
+            "jobs_taken_over",
+            "Computations this replica took over after their claim's lease expired",
+            jobs_taken_over.clone(),
+        );
+        let claims_lost = Counter::default();
+        registry.register(
+            "claims_lost",
+            "Claims of this replica that another replica took over while it computed",
+            claims_lost.clone(),
+        );
+        let jobs_cancelled = Counter::default();
+        registry.register(
+            "jobs_cancelled",
+            "Computations cancelled here (DELETE, or nobody waiting)",
+            jobs_cancelled.clone(),
+        );
+        let conditional_create = Gauge::default();
+        registry.register(
+            "store_conditional_create",
+            "1 when the store refused a second conditional create of one object at start (claims exclude each other), 0 when it did not or could not be checked",
+            conditional_create.clone(),
+        );
         let memory_bytes = Gauge::default();
         registry.register(
             "memory_cache_bytes",
@@ -219,6 +254,11 @@ impl Metrics {
             store_errors,
             tables_not_stored,
             refusals,
+            jobs_followed,
+            jobs_taken_over,
+            claims_lost,
+            jobs_cancelled,
+            conditional_create,
             memory_bytes,
             render_requests,
             render_seconds,

@@ -31,7 +31,10 @@ use glory_format::TableId;
 use object_store::aws::AmazonS3Builder;
 use object_store::local::LocalFileSystem;
 use object_store::path::Path;
-use object_store::{BackoffConfig, ClientOptions, ObjectStore, PutPayload, RetryConfig};
+use object_store::{
+    BackoffConfig, ClientOptions, ObjectMeta, ObjectStore, PutMode, PutOptions, PutPayload,
+    RetryConfig,
+};
 
 /// Why the store could not be opened or used.
 #[derive(Debug, thiserror::Error)]
@@ -261,9 +264,89 @@ impl Store {
 
     /// `<prefix>/probe`: the sibling of `<prefix>/luts`.
     fn probe_dir(&self) -> Path {
+        self.sibling("probe")
+    }
+
+    /// `<prefix>/<name>`, beside `<prefix>/luts`.
+    fn sibling(&self, name: &str) -> Path {
         let parts: Vec<_> = self.luts.parts().collect();
         let parent = &parts[..parts.len().saturating_sub(1)];
-        Path::from_iter(parent.iter().cloned()).child("probe")
+        Path::from_iter(parent.iter().cloned()).child(name)
+    }
+
+    /// `<prefix>/jobs/<id>`: the folder of table `id`'s job objects (its claims, see `claims.rs`).
+    pub fn job_dir(&self, id: &TableId) -> Path {
+        self.sibling("jobs").child(id.as_str())
+    }
+
+    /// The objects directly under `dir`.
+    pub async fn list(&self, dir: &Path) -> Result<Vec<ObjectMeta>, StoreError> {
+        Ok(self.inner.list_with_delimiter(Some(dir)).await?.objects)
+    }
+
+    /// Creates `key` holding `bytes` unless it exists: the store's atomic conditional create
+    /// (`PutMode::Create`: `If-None-Match: *` on S3, a hard link on a local directory). `false`
+    /// when it existed; of any number of racing creates, exactly one returns `true` on a store
+    /// that honours it ([`Store::conditional_create_honoured`]).
+    pub async fn create(&self, key: &Path, bytes: Bytes) -> Result<bool, StoreError> {
+        let opts = PutOptions {
+            mode: PutMode::Create,
+            ..PutOptions::default()
+        };
+        match self
+            .inner
+            .put_opts(key, PutPayload::from_bytes(bytes), opts)
+            .await
+        {
+            Ok(_) => Ok(true),
+            Err(object_store::Error::AlreadyExists { .. }) => Ok(false),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Writes `key` (atomically, replacing what was there).
+    pub async fn overwrite(&self, key: &Path, bytes: Bytes) -> Result<(), StoreError> {
+        self.inner
+            .put(key, PutPayload::from_bytes(bytes))
+            .await
+            .map(|_| ())
+            .map_err(Into::into)
+    }
+
+    /// The bytes at `key`, `None` when absent.
+    pub async fn read(&self, key: &Path) -> Result<Option<Bytes>, StoreError> {
+        match self.inner.get(key).await {
+            Ok(r) => Ok(Some(r.bytes().await?)),
+            Err(object_store::Error::NotFound { .. }) => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Removes `key`; removing what is not there is not an error.
+    pub async fn remove(&self, key: &Path) -> Result<(), StoreError> {
+        match self.inner.delete(key).await {
+            Ok(()) | Err(object_store::Error::NotFound { .. }) => Ok(()),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Whether the store honours [`Store::create`]: creates a fresh probe object twice under
+    /// `<prefix>/probe/`, and the second must be refused. `false` when the backend does not
+    /// implement conditional writes or lets the second one through; then claims cannot exclude
+    /// each other and two replicas may compute the same table (the bytes are the same, so nothing
+    /// wrong is served; see deploy/README.md).
+    pub async fn conditional_create_honoured(&self) -> Result<bool, StoreError> {
+        let key = self
+            .probe_dir()
+            .child(format!("create-{}", uuid::Uuid::new_v4()));
+        let first = match self.create(&key, Bytes::from_static(b"1")).await {
+            Ok(c) => c,
+            Err(StoreError::Backend(object_store::Error::NotImplemented)) => return Ok(false),
+            Err(e) => return Err(e),
+        };
+        let second = self.create(&key, Bytes::from_static(b"2")).await;
+        let _ = self.remove(&key).await;
+        Ok(first && !second?)
     }
 
     /// The error of the last write when it failed and no write has succeeded since.

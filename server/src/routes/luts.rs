@@ -208,6 +208,13 @@ pub(crate) fn failure_problem(f: &Failure, instance: &str) -> Problem {
             p.pointer = Some(e.pointer.clone().unwrap_or_default());
             p
         }
+        Failure::Cancelled(why) => Problem::new(
+            StatusCode::CONFLICT,
+            crate::jobs::CANCELLED,
+            "The table's job was cancelled",
+        )
+        .detail(why.clone())
+        .instance(instance),
         // A bug: the log has it; the client gets a problem, not a hang.
         Failure::Internal(_) => Problem::status(StatusCode::INTERNAL_SERVER_ERROR)
             .detail("the table source failed; the log has the details")

@@ -22,7 +22,7 @@ use crate::problem::Problem;
 pub const ROUTES: &[(&str, &[&str])] = &[
     ("/v1/luts", &["post"]),
     ("/v1/luts/{id}", &["get", "head"]),
-    ("/v1/jobs/{job}", &["get"]),
+    ("/v1/jobs/{job}", &["get", "delete"]),
     ("/v1/render.png", &["get"]),
     ("/", &["get"]),
     ("/healthz", &["get"]),
@@ -36,7 +36,7 @@ fn handlers() -> Vec<(&'static str, MethodRouter<AppState>)> {
     vec![
         ("/v1/luts", post(luts::create)),
         ("/v1/luts/{id}", get(luts::get)),
-        ("/v1/jobs/{job}", get(jobs::get)),
+        ("/v1/jobs/{job}", get(jobs::get).delete(jobs::delete)),
         ("/v1/render.png", get(render::get)),
         ("/", get(page::get)),
         ("/healthz", get(health::healthz)),
