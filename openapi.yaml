@@ -96,11 +96,7 @@ paths:
         '408':
           $ref: '#/components/responses/Problem'
         '409':
-          description: The table's job was cancelled while the request waited for it.
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
+          $ref: '#/components/responses/Problem'
         '413':
           $ref: '#/components/responses/Problem'
         '422':
