@@ -15,7 +15,7 @@ use serde_json::json;
 
 use crate::AppState;
 use crate::claims::{self, Record};
-use crate::jobs::{JobState, JobView};
+use crate::jobs::{JobState, JobView, Role};
 use crate::problem::{Problem, kinds};
 use crate::source::CostedKey;
 
@@ -51,7 +51,15 @@ pub async fn get(State(state): State<AppState>, path: JobPath) -> Response {
     };
     if let Some(job) = state.jobs().get(id.as_str()) {
         job.touch();
-        return Json(view_json(&job.view())).into_response();
+        // A followed job's view is as old as the last read of its record: the table may be
+        // stored since.
+        let stale = job.role() == Role::Follower
+            && !matches!(job.state(), JobState::Done)
+            && state.store().exists(&id).await.unwrap_or(false);
+        if !stale {
+            return Json(view_json(&job.view())).into_response();
+        }
+        return Json(view_json(&JobView::done(&id))).into_response();
     }
     if state.cache().get(&id).is_some() {
         return Json(view_json(&JobView::done(&id))).into_response();

@@ -84,6 +84,8 @@ impl Deploy {
             .env("GLORY_INLINE_SECONDS", "120")
             .env("GLORY_WORKERS", "2")
             .env("GLORY_SHUTDOWN_GRACE_S", "2")
+            // Short leases, so that a killed replica's table is taken over within seconds.
+            .env("GLORY_LEASE_S", "3")
             .env_remove("GLORY_AUTH_TOKEN")
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit());
@@ -865,4 +867,204 @@ async fn a_full_disk_under_the_local_store_gives_a_clear_error_not_a_crash() {
     let id2 = id_of(&r);
     let on_disk = std::fs::read(store.join("luts").join(format!("{id2}.glorylut"))).unwrap();
     assert_table(&on_disk, &id2);
+}
+
+impl Deploy {
+    /// `glory_tables_computed_total` summed over the replicas (a killed one counts 0).
+    async fn computed_in_all(&self) -> f64 {
+        let mut total = 0.0;
+        for r in &self.replicas {
+            if let Ok(resp) = self.http.get(format!("{r}/metrics")).send().await
+                && let Ok(text) = resp.text().await
+            {
+                total += text
+                    .lines()
+                    .filter_map(|l| l.strip_prefix("glory_tables_computed_total "))
+                    .map(|v| v.trim().parse::<f64>().unwrap())
+                    .next()
+                    .unwrap_or(0.0);
+            }
+        }
+        total
+    }
+
+    /// Polls `job` (a path) through the load balancer until it is done; every poll must find
+    /// the job. Returns the last record and the number of polls.
+    async fn follow_through_lb(&self, job: &str) -> (Value, usize) {
+        let t = Instant::now();
+        let mut polls = 0;
+        loop {
+            let r = self.get(format!("{}{job}", self.lb)).await;
+            polls += 1;
+            let status = r.status();
+            let text = r.text().await.unwrap();
+            assert_eq!(status, 200, "poll {polls} of {job}: {text}");
+            let v: Value = serde_json::from_str(&text).unwrap();
+            match v["state"].as_str().unwrap() {
+                "done" => return (v, polls),
+                "queued" | "running" => {}
+                other => panic!("job {job} ended {other}: {v}"),
+            }
+            assert!(t.elapsed() < Duration::from_secs(90), "{job} never finished: {v}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+}
+
+/// The table `body` as one process builds it, encoded: what every replica must serve.
+fn one_replica_build(body: &Value) -> Vec<u8> {
+    let spec = glory_request::TableSpec::from_body(body).unwrap();
+    let p = glory_request::prepare(&spec).unwrap();
+    let t = glory_request::build(&p, &|_| {}).unwrap();
+    glory_format::encode(&t, &glory_format::EncodeOptions::default()).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn thirty_identical_posts_through_the_balancer_compute_the_table_once() {
+    let _g = serial().await;
+    let Some(d) = Deploy::up(&[]) else { return };
+    let body = slow(11, 21);
+    let mut tasks = Vec::new();
+    for _ in 0..30 {
+        let (http, lb, body) = (d.http.clone(), d.lb.clone(), body.clone());
+        tasks.push(tokio::spawn(async move {
+            let r = crate::support::post_json(&http, &lb, &body).await;
+            (r.status().as_u16(), id_of(&r), r.bytes().await.unwrap())
+        }));
+    }
+    let mut results = Vec::new();
+    for t in tasks {
+        results.push(t.await.unwrap());
+    }
+    let (_, id, bytes) = results[0].clone();
+    for (status, id2, b) in &results {
+        assert_eq!(*status, 200, "{}", String::from_utf8_lossy(b));
+        assert_eq!((id2, b), (&id, &bytes), "every request gets the same table");
+    }
+    assert_table(&bytes, &id);
+    assert_eq!(
+        d.computed_in_all().await,
+        1.0,
+        "one computation over the three replicas"
+    );
+    let mut followed = 0.0;
+    for r in &d.replicas {
+        followed += d.metric(r, "glory_jobs_followed_total").await;
+    }
+    assert!(followed >= 1.0, "the other replicas followed the one computing");
+    assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
+    assert_eq!(
+        d.metric(&d.replicas[0], "glory_store_conditional_create").await,
+        1.0,
+        "SeaweedFS honours If-None-Match"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn every_job_poll_through_the_balancer_finds_the_job() {
+    let _g = serial().await;
+    // Every table is a job.
+    let Some(d) = Deploy::up(&[("GLORY_INLINE_SECONDS", "0")]) else {
+        return;
+    };
+    // Three jobs at once, each polled through nginx (round-robin over the replicas).
+    let bodies = [slow(11, 21), slow(13, 21), cheap(12)];
+    let mut jobs = Vec::new();
+    for body in &bodies {
+        let r = d.post(&d.lb, body).await;
+        assert_eq!(r.status(), 202);
+        let location = r.headers()["location"].to_str().unwrap().to_string();
+        let v: Value = r.json().await.unwrap();
+        // The job's id is the table's.
+        assert_eq!(location, format!("/v1/jobs/{}", v["id"].as_str().unwrap()));
+        jobs.push((location, v["id"].as_str().unwrap().to_string()));
+    }
+    let mut polls = 0;
+    for (job, id) in &jobs {
+        let (v, n) = d.follow_through_lb(job).await;
+        polls += n;
+        assert_eq!(v["table"], format!("/v1/luts/{id}"));
+        // Done stays answerable by every replica.
+        for r in &d.replicas {
+            let again = d.get(format!("{r}{job}")).await;
+            assert_eq!(again.status(), 200);
+            let v: Value = again.json().await.unwrap();
+            assert_eq!(v["state"], "done");
+        }
+        let t = d.get(format!("{}/v1/luts/{id}", d.lb)).await;
+        assert_eq!(t.status(), 200);
+        assert_table(&t.bytes().await.unwrap(), id);
+    }
+    assert!(polls >= 3);
+    assert_eq!(d.computed_in_all().await, 3.0);
+
+    // The Rust client through the balancer: not one failed poll or retry.
+    let spec = glory_request::TableSpec::from_body(&slow(15, 21)).unwrap();
+    let p = glory_request::prepare(&spec).unwrap();
+    let lb = d.lb.clone();
+    let (fetched, events) = tokio::task::spawn_blocking(move || {
+        let server =
+            glory_client::remote::Server::new(&lb, glory_client::remote::ServerOptions::default())
+                .unwrap();
+        let events = std::sync::Mutex::new(Vec::new());
+        let f = server
+            .fetch_key(&p.key, &p.id, &|e| events.lock().unwrap().push(e))
+            .unwrap();
+        (f, events.into_inner().unwrap())
+    })
+    .await
+    .unwrap();
+    assert!(
+        events
+            .iter()
+            .all(|e| matches!(e, glory_client::remote::Event::Job { .. })),
+        "{events:?}"
+    );
+    assert!(!events.is_empty(), "the client followed a job");
+    assert_table(&fetched.bytes, fetched.table.id.as_str());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_replica_killed_mid_table_is_taken_over_and_the_job_completes_with_the_same_table() {
+    let _g = serial().await;
+    let Some(d) = Deploy::up(&[("GLORY_INLINE_SECONDS", "0")]) else {
+        return;
+    };
+    let body = slow(41, 51);
+    let r = d.post(&d.replicas[0], &body).await;
+    assert_eq!(r.status(), 202);
+    let job = r.headers()["location"].to_str().unwrap().to_string();
+    let id = job.trim_start_matches("/v1/jobs/").to_string();
+    d.wait_metric(&d.replicas[0], "glory_compute_running", |v| v == 1.0)
+        .await;
+    // A poll through another replica sees it running there.
+    let v: Value = d
+        .get(format!("{}{job}", d.replicas[1]))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert!(matches!(v["state"].as_str(), Some("queued" | "running")), "{v}");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    d.kill9("replica-1");
+    assert!(d.stored_keys().await.is_empty(), "nothing partial is stored");
+
+    // Polled through nginx (which leaves the dead replica out), every poll finds the job, and
+    // another replica takes it over once the 3 s lease has expired.
+    let (v, _) = d.follow_through_lb(&job).await;
+    assert_eq!(v["state"], "done");
+    let mut taken = 0.0;
+    for r in &d.replicas[1..] {
+        taken += d.metric(r, "glory_jobs_taken_over_total").await;
+    }
+    assert_eq!(taken, 1.0, "one replica took it over");
+    let served = d.get(format!("{}/v1/luts/{id}", d.lb)).await;
+    assert_eq!(served.status(), 200);
+    let served = served.bytes().await.unwrap();
+    assert_table(&served, &id);
+    let expected = tokio::task::spawn_blocking(move || one_replica_build(&body))
+        .await
+        .unwrap();
+    assert!(served == expected, "the table is the one-replica build");
+    assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
 }
