@@ -1,6 +1,7 @@
 //! The HTTP client of a glory server (server/README.md, openapi.yaml): tables by parameters
 //! (`POST /v1/luts`, following `202 Accepted` through `GET /v1/jobs/{job}`) or by id
-//! (`GET /v1/luts/{id}`).
+//! (`GET /v1/luts/{id}`). A job's id is its table's, and any replica behind a load balancer
+//! answers for it, so the polls need no affinity to the replica that took the POST.
 //!
 //! Nothing the server sends is trusted: every table is decoded (SHA-256 checksum, structure,
 //! stored id = hash of the stored key) and must be the table asked for, and an `ETag`, when
@@ -311,8 +312,10 @@ impl Server {
         })?;
         let url = format!("{}/v1/luts", self.base);
         let started = Instant::now();
-        // A job record can vanish (a restart, another replica): posting again rejoins or restarts
-        // the computation, a bounded number of times.
+        // Every replica on one store answers for every job (its id is the table's), so a poll
+        // through a load balancer finds it; a job that vanishes all the same (a server whose
+        // store is down restarted) is posted again, which rejoins or restarts the computation, a
+        // bounded number of times.
         for _ in 0..self.opts.max_tries.max(1) {
             let a = self.exchange(&url, progress, |agent| {
                 agent
@@ -412,10 +415,13 @@ impl Server {
                         .unwrap_or_else(|| format!("{}/v1/luts/{id}", self.base));
                     return self.get_table(&table, id, progress).map(Some);
                 }
-                "failed" => {
+                "failed" | "cancelled" => {
                     return Err(RemoteError::JobFailed {
                         url,
-                        reason: v["error"].as_str().unwrap_or("no reason given").into(),
+                        reason: format!(
+                            "{state}: {}",
+                            v["error"].as_str().unwrap_or("no reason given")
+                        ),
                     });
                 }
                 "queued" | "running" => {}

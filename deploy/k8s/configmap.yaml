@@ -8,7 +8,9 @@ metadata:
 data:
   GLORY_LISTEN: "0.0.0.0:8080"
   # The shared store: every replica reads what any replica computed. Entries are immutable and
-  # content-addressed, so no locking is needed.
+  # content-addressed; a table being computed is claimed there with a conditional create (the
+  # store must honour If-None-Match: AWS S3, R2, MinIO and SeaweedFS do), so one pod computes it
+  # and every pod answers for its job.
   GLORY_STORE: "s3://glory-tables/prod"
   AWS_REGION: "eu-west-1"
   # Only for S3-compatible servers (MinIO, SeaweedFS, Ceph, R2); leave out for AWS S3.
@@ -23,5 +25,10 @@ data:
   # so an Ingress's idle upstream keep-alive should be shorter.
   GLORY_HEADER_READ_TIMEOUT_S: "10"
   GLORY_SHUTDOWN_GRACE_S: "30"
+  # A pod's claim on a table it computes holds this long without renewal: a killed pod's
+  # computation is taken over by another this long after its last renewal.
+  GLORY_LEASE_S: "15"
+  # A job nobody waits for or polls for this long is cancelled.
+  GLORY_JOB_GRACE_S: "60"
   GLORY_LOG_FORMAT: "json"
   RUST_LOG: "info"

@@ -1,5 +1,13 @@
-# Scale on CPU: computing tables is CPU-bound, serving cached ones is cheap. Any replica serves
-# what another computed (shared bucket), so scaling in loses nothing but a memory cache.
+# Scale on CPU, and on the computations waiting for a worker: computing tables is CPU-bound,
+# serving cached ones is cheap, and a queue that grows means clients wait. Any replica serves
+# what another computed (shared bucket), and a pod's jobs are answered by every pod and taken
+# over after its lease when it goes, so scaling in loses nothing but a memory cache.
+#
+# The queue metric is `glory_compute_queue_depth` from each pod's /metrics, which an adapter
+# (prometheus-adapter, KEDA's Prometheus scaler) must expose as the per-pod custom metric
+# `glory_compute_queue_depth`; without one, the HPA scales on CPU alone and reports the other
+# metric as unavailable. One waiting computation per pod on average adds pods. (Followed jobs,
+# those another pod computes, are not in the queue: each table is computed by one pod.)
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
 metadata:
@@ -14,6 +22,13 @@ spec:
   minReplicas: 3
   maxReplicas: 12
   metrics:
+    - type: Pods
+      pods:
+        metric:
+          name: glory_compute_queue_depth
+        target:
+          type: AverageValue
+          averageValue: "1"
     - type: Resource
       resource:
         name: cpu

@@ -850,8 +850,8 @@ async fn compute(
                 }
                 None
             }
-            // Computed but not stored: the claim expires and the next to ask computes it again
-            // once the store takes writes.
+            // Computed but not stored (the store is down or full): kept trying in the
+            // background, the claim held meanwhile, so that nobody computes it again.
             Ok(_) => None,
             Err(Failure::Cancelled(why)) => Some((JobState::Cancelled, why.clone())),
             Err(e) => Some((JobState::Failed, e.to_string())),
@@ -865,11 +865,61 @@ async fn compute(
             }
         }
     }
+    // Computed but not stored (the store is down or full): offered to it again in the
+    // background, the claim held meanwhile, so that nobody computes it again.
+    if let Ok(entry) = &outcome
+        && !entry.stored
+    {
+        tokio::spawn(store_later(
+            state.clone(),
+            job.clone(),
+            entry.clone(),
+            claim.clone(),
+        ));
+    }
     if let Err(Failure::Cancelled(why)) = &outcome {
         metrics.jobs_cancelled.inc();
         tracing::info!(table = %prepared.id, reason = %why, "job cancelled");
     }
     outcome
+}
+
+/// How long a table the store refused is offered to it again.
+const STORE_LATER_FOR: Duration = Duration::from_secs(3600);
+
+/// Writes a computed table the store refused once it takes writes again (every renewal period,
+/// for [`STORE_LATER_FOR`]), renewing the claim meanwhile; then removes the job's folder and
+/// keeps the table as stored. Nothing computed while the store was down is lost.
+async fn store_later(
+    state: AppState,
+    job: Arc<Job>,
+    entry: Arc<CachedTable>,
+    claim: Option<Claim>,
+) {
+    let jobs = state.jobs();
+    let store = state.store();
+    let started = Instant::now();
+    while started.elapsed() < STORE_LATER_FOR {
+        tokio::time::sleep(claims::renew_every(jobs.lease)).await;
+        if store.put(&entry.id, entry.bytes.clone()).await.is_ok() {
+            if claim.is_some() {
+                let _ = claims::clear(store, &entry.id).await;
+            }
+            state.remember(Arc::new(CachedTable {
+                id: entry.id.clone(),
+                bytes: entry.bytes.clone(),
+                table: entry.table.clone(),
+                stored: true,
+            }));
+            tracing::info!(table = %entry.id, "stored the table the store had refused");
+            return;
+        }
+        if let Some(claim) = &claim {
+            let r = job.record(&jobs.replica, claim.generation, jobs.lease);
+            let _ = claims::write(store, claim, &r).await;
+        }
+    }
+    tracing::error!(table = %entry.id, "the store refused the table for an hour; giving up on it");
 }
 
 /// While `job` waits or computes here: renews its claim (with its progress), notices a claim

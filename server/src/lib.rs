@@ -273,6 +273,8 @@ pub async fn serve_on(
         st.0.shutting_down.store(true, Ordering::Relaxed);
         tracing::info!("shutting down: no new connections");
     };
+    let st = state.clone();
+    tokio::spawn(async move { check_conditional_create(&st).await });
     // What a crash just before this start left is not yet old enough for `Store::open`'s sweep.
     let store = state.store().clone();
     let sweep = tokio::spawn(async move {
@@ -304,7 +306,6 @@ pub async fn serve(config: Config, source: Arc<dyn TableSource>) -> Result<(), S
         .map_err(|e| format!("cannot listen on {listen}: {e}"))?;
     let addr = listener.local_addr().map_err(|e| e.to_string())?;
     tracing::info!(%addr, store = state.store().describe(), workers = state.jobs().workers(), "glory-server listening");
-    check_conditional_create(&state).await;
     serve_on(listener, state, shutdown_signal())
         .await
         .map_err(|e| e.to_string())

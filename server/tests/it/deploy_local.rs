@@ -905,7 +905,10 @@ impl Deploy {
                 "queued" | "running" => {}
                 other => panic!("job {job} ended {other}: {v}"),
             }
-            assert!(t.elapsed() < Duration::from_secs(90), "{job} never finished: {v}");
+            assert!(
+                t.elapsed() < Duration::from_secs(90),
+                "{job} never finished: {v}"
+            );
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
@@ -951,10 +954,14 @@ async fn thirty_identical_posts_through_the_balancer_compute_the_table_once() {
     for r in &d.replicas {
         followed += d.metric(r, "glory_jobs_followed_total").await;
     }
-    assert!(followed >= 1.0, "the other replicas followed the one computing");
+    assert!(
+        followed >= 1.0,
+        "the other replicas followed the one computing"
+    );
     assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
     assert_eq!(
-        d.metric(&d.replicas[0], "glory_store_conditional_create").await,
+        d.metric(&d.replicas[0], "glory_store_conditional_create")
+            .await,
         1.0,
         "SeaweedFS honours If-None-Match"
     );
@@ -1044,10 +1051,16 @@ async fn a_replica_killed_mid_table_is_taken_over_and_the_job_completes_with_the
         .json()
         .await
         .unwrap();
-    assert!(matches!(v["state"].as_str(), Some("queued" | "running")), "{v}");
+    assert!(
+        matches!(v["state"].as_str(), Some("queued" | "running")),
+        "{v}"
+    );
     tokio::time::sleep(Duration::from_millis(300)).await;
     d.kill9("replica-1");
-    assert!(d.stored_keys().await.is_empty(), "nothing partial is stored");
+    assert!(
+        d.stored_keys().await.is_empty(),
+        "nothing partial is stored"
+    );
 
     // Polled through nginx (which leaves the dead replica out), every poll finds the job, and
     // another replica takes it over once the 3 s lease has expired.
@@ -1067,4 +1080,91 @@ async fn a_replica_killed_mid_table_is_taken_over_and_the_job_completes_with_the
         .unwrap();
     assert!(served == expected, "the table is the one-replica build");
     assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_job_through_a_store_outage_completes_and_its_table_reaches_the_store_once_it_returns() {
+    let _g = serial().await;
+    let Some(d) = Deploy::up(&[("GLORY_INLINE_SECONDS", "0")]) else {
+        return;
+    };
+    let r1 = d.replicas[0].clone();
+    let body = slow(41, 51);
+    let r = d.post(&r1, &body).await;
+    assert_eq!(r.status(), 202);
+    let job = r.headers()["location"].to_str().unwrap().to_string();
+    let id = job.trim_start_matches("/v1/jobs/").to_string();
+    d.wait_metric(&r1, "glory_compute_running", |v| v == 1.0)
+        .await;
+    d.kill9("weed");
+    // Degraded: the computing replica still finishes the job and serves the table from memory;
+    // another replica cannot read the job's record, and says so (503, not 404).
+    let t = Instant::now();
+    loop {
+        let v: Value = d.get(format!("{r1}{job}")).await.json().await.unwrap();
+        if v["state"] == "done" {
+            break;
+        }
+        assert!(
+            matches!(v["state"].as_str(), Some("queued" | "running")),
+            "{v}"
+        );
+        assert!(t.elapsed() < Duration::from_secs(90), "{v}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let r = d.get(format!("{r1}/v1/luts/{id}")).await;
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["glory-stored"], "false");
+    let from_memory = r.bytes().await.unwrap();
+    assert_table(&from_memory, &id);
+    let r = d.get(format!("{}{job}", d.replicas[1])).await;
+    assert_eq!(r.status(), 503);
+
+    // The store returns: the table computed meanwhile is written, nobody computes it again, and
+    // every replica answers for the job and serves the table.
+    d.restart("weed");
+    let t = Instant::now();
+    while !d
+        .stored_keys_now()
+        .await
+        .contains(&d.key_of(&id).to_string())
+    {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "the table never reached the store"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    let stored = d
+        .bucket()
+        .get(&d.key_of(&id))
+        .await
+        .unwrap()
+        .bytes()
+        .await
+        .unwrap();
+    assert_eq!(stored, from_memory);
+    for r in &d.replicas {
+        let v: Value = d.get(format!("{r}{job}")).await.json().await.unwrap();
+        assert_eq!(v["state"], "done", "{r}: {v}");
+        let t = d.get(format!("{r}/v1/luts/{id}")).await;
+        assert_eq!(t.status(), 200);
+        assert_eq!(t.bytes().await.unwrap(), from_memory);
+    }
+    assert_eq!(
+        d.computed_in_all().await,
+        1.0,
+        "computed once, outage and all"
+    );
+}
+
+impl Deploy {
+    /// Every key under `<prefix>/luts/`, or none while the store does not answer.
+    async fn stored_keys_now(&self) -> Vec<String> {
+        let prefix = self.luts_prefix();
+        match self.bucket().list_with_delimiter(Some(&prefix)).await {
+            Ok(l) => l.objects.iter().map(|m| m.location.to_string()).collect(),
+            Err(_) => Vec::new(),
+        }
+    }
 }

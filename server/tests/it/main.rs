@@ -5,6 +5,7 @@ mod connections;
 mod deploy_auth;
 mod deploy_local;
 mod http;
+mod jobs;
 mod openapi;
 mod page_chromium;
 mod real_source;
