@@ -78,6 +78,15 @@ pub struct Config {
     #[arg(long, env = "GLORY_JOB_GRACE_S", default_value_t = 60.0)]
     pub job_grace_s: f64,
 
+    /// Tables estimated to take longer than this many seconds are split into wavelength chunks
+    /// that every replica with a free worker helps compute.
+    #[arg(long, env = "GLORY_CHUNK_S", default_value_t = 120.0)]
+    pub chunk_s: f64,
+
+    /// Wavelengths per chunk of a split table.
+    #[arg(long, env = "GLORY_CHUNK_WAVELENGTHS", default_value_t = 4)]
+    pub chunk_wavelengths: usize,
+
     /// Bearer token required by the computing routes (POST /v1/luts); GETs stay public. Unset or
     /// empty: no token is checked. Prefer the environment variable (a flag shows in `ps`).
     #[arg(long, env = "GLORY_AUTH_TOKEN", hide_env_values = true)]

@@ -144,6 +144,10 @@ pub struct Job {
     waiters: AtomicUsize,
     /// When someone last asked about it (joined, polled, or stopped waiting).
     last_interest: Mutex<Instant>,
+    /// A chunk of a split table, started by this replica's scout: wanted while its plan is.
+    chunk: AtomicBool,
+    /// Signalled when the role is settled (claimed, followed, or computed unclaimed).
+    settled: Notify,
 }
 
 #[derive(Debug)]
@@ -227,6 +231,8 @@ impl Job {
             cancel_notify: Notify::new(),
             waiters: AtomicUsize::new(0),
             last_interest: Mutex::new(Instant::now()),
+            chunk: AtomicBool::new(false),
+            settled: Notify::new(),
         }
     }
 
@@ -298,9 +304,16 @@ impl Job {
         *self.last_interest.lock().unwrap_or_else(|e| e.into_inner()) = Instant::now();
     }
 
+    /// Marks it as a chunk of a split table (`chunks.rs`): the table's owner waits for it
+    /// through the store, so it is not cancelled for want of interest here.
+    pub fn mark_chunk(&self) {
+        self.chunk.store(true, Ordering::Relaxed);
+    }
+
     /// Whether anyone waits for it, or asked about it within `grace`.
     fn wanted(&self, grace: Duration) -> bool {
-        self.waiters.load(Ordering::Relaxed) > 0
+        self.chunk.load(Ordering::Relaxed)
+            || self.waiters.load(Ordering::Relaxed) > 0
             || self
                 .last_interest
                 .lock()
@@ -335,6 +348,7 @@ impl Job {
 
     fn set_role(&self, role: Role) {
         self.status().role = role;
+        self.settled.notify_waiters();
     }
 
     /// Takes a followed job's state and progress from its record.
@@ -348,6 +362,8 @@ impl Job {
             s.state = st;
         }
         s.remote_eta = Some(finite_nonneg(r.eta_seconds));
+        drop(s);
+        self.settled.notify_waiters();
     }
 
     /// The record this replica writes for its claim of generation `generation`.
@@ -424,6 +440,26 @@ impl Drop for Waiting<'_> {
 }
 
 impl Flight {
+    /// Waits (at most 5 s) until the flight has claimed its table in the store, found it
+    /// claimed, or given up claiming (store down): from then on every replica can answer for
+    /// its job, so a `202` given after this is never followed by a `404` elsewhere.
+    pub async fn settled(&self) {
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(5);
+        loop {
+            let n = self.job.settled.notified();
+            let ended = matches!(
+                self.job.state(),
+                JobState::Done | JobState::Failed | JobState::Cancelled
+            );
+            if ended || self.job.role() != Role::Claiming {
+                return;
+            }
+            if tokio::time::timeout_at(deadline, n).await.is_err() {
+                return;
+            }
+        }
+    }
+
     /// Waits for the result. Dropping this future cancels nothing at once; a job that nobody
     /// waits for or asks about is cancelled after the grace period.
     pub async fn wait(mut self) -> Outcome {
@@ -512,6 +548,21 @@ impl Jobs {
             f.job.touch();
             f
         })
+    }
+
+    /// Whether a flight of table `id` is here (without counting as interest).
+    pub fn in_flight_any(&self, id: &TableId) -> bool {
+        self.lock().in_flight.contains_key(id)
+    }
+
+    /// Resolves when a computation here finishes next.
+    pub async fn finished(&self) {
+        self.idle.notified().await
+    }
+
+    /// Workers free now.
+    pub fn free_workers(&self) -> usize {
+        self.workers.available_permits()
     }
 
     /// Unfinished flights (running, queued and followed).
@@ -615,6 +666,7 @@ impl Jobs {
             }
         }
         drop(inner);
+        job.settled.notify_waiters();
         self.idle.notify_waiters();
     }
 
@@ -819,6 +871,18 @@ async fn compute(
         claim.clone(),
         stop_rx,
     ));
+    let split = {
+        let c = state.config();
+        let nw = prepared.key.wavelengths_nm.len();
+        state.source().splits_by_wavelength()
+            && prepared.estimated_seconds > c.chunk_s
+            && nw > c.chunk_wavelengths.max(1)
+    };
+    if split && let Some(outcome) = compute_chunked(state, prepared, job).await {
+        let _ = stop_tx.send(true);
+        let _ = supervisor.await;
+        return finish_owned(state, prepared, job, claim, outcome).await;
+    }
     metrics.queue_depth.inc();
     // The semaphore is never closed, so acquiring only fails if it were.
     let cancelled = job.cancel_notify.notified();
@@ -841,6 +905,20 @@ async fn compute(
     };
     let _ = stop_tx.send(true);
     let _ = supervisor.await;
+    finish_owned(state, prepared, job, claim, outcome).await
+}
+
+/// What the owner does once the table is made or not: removes or closes its claim, and offers a
+/// table the store refused to it again later.
+async fn finish_owned(
+    state: &AppState,
+    prepared: &CostedKey,
+    job: &Arc<Job>,
+    claim: Option<Claim>,
+    outcome: Outcome,
+) -> Outcome {
+    let jobs = state.jobs();
+    let metrics = state.metrics().clone();
     if let Some(claim) = &claim {
         let store = state.store();
         let final_state = match &outcome {
@@ -1022,28 +1100,8 @@ async fn compute_with(state: &AppState, prepared: &CostedKey, job: &Arc<Job>) ->
     match result {
         Ok(Ok((table, bytes))) => {
             metrics.tables_computed.inc();
-            let stored = match state.store().put(&prepared.id, bytes.clone()).await {
-                Ok(()) => true,
-                Err(e) => {
-                    metrics.store_errors.inc();
-                    metrics.tables_not_stored.inc();
-                    tracing::error!(
-                        table = %prepared.id,
-                        error = %crate::store::error_chain(&e),
-                        "could not store the table; serving it from memory only (Glory-Stored: false)"
-                    );
-                    false
-                }
-            };
-            let entry = Arc::new(CachedTable {
-                id: prepared.id.clone(),
-                bytes,
-                table,
-                stored,
-            });
-            state.remember(entry.clone());
-            tracing::info!(table = %entry.id, seconds, bytes = entry.bytes.len(), "computed");
-            Ok(entry)
+            tracing::info!(table = %prepared.id, seconds, "computed");
+            Ok(keep(state, prepared, table, bytes).await)
         }
         Ok(Err(f)) => {
             match &f {
@@ -1065,6 +1123,113 @@ async fn compute_with(state: &AppState, prepared: &CostedKey, job: &Arc<Job>) ->
             Err(Failure::Internal("the table source panicked".into()))
         }
     }
+}
+
+/// Stores a made table (its file `bytes`, `table` as stored) and keeps it in memory.
+async fn keep(
+    state: &AppState,
+    prepared: &CostedKey,
+    table: glory_format::Table,
+    bytes: Bytes,
+) -> Arc<CachedTable> {
+    let metrics = state.metrics();
+    let stored = match state.store().put(&prepared.id, bytes.clone()).await {
+        Ok(()) => true,
+        Err(e) => {
+            metrics.store_errors.inc();
+            metrics.tables_not_stored.inc();
+            tracing::error!(
+                table = %prepared.id,
+                error = %crate::store::error_chain(&e),
+                "could not store the table; serving it from memory only (Glory-Stored: false)"
+            );
+            false
+        }
+    };
+    let entry = Arc::new(CachedTable {
+        id: prepared.id.clone(),
+        bytes,
+        table,
+        stored,
+    });
+    state.remember(entry.clone());
+    entry
+}
+
+/// The owner's part in a split table (`chunks.rs`): writes the chunk plan, waits until every
+/// chunk is stored (the scouts of every replica, this one's included, compute them), assembles
+/// and keeps the table. `None` when the plan cannot be written (the store is down): then the
+/// table is computed here in one piece.
+async fn compute_chunked(
+    state: &AppState,
+    prepared: &CostedKey,
+    job: &Arc<Job>,
+) -> Option<Outcome> {
+    let store = state.store();
+    let keys = crate::chunks::chunk_keys(&prepared.key, state.config().chunk_wavelengths);
+    let plan = crate::chunks::Plan {
+        id: prepared.id.to_string(),
+        chunks: keys.clone(),
+    };
+    if let Err(e) = crate::chunks::write_plan(state, &prepared.id, &plan).await {
+        tracing::warn!(table = %prepared.id, error = %e, "cannot write the chunk plan; computing the table in one piece");
+        return None;
+    }
+    tracing::info!(table = %prepared.id, chunks = keys.len(), "split into wavelength chunks");
+    {
+        let mut s = job.status();
+        s.state = JobState::Running;
+        s.started = Some(Instant::now());
+    }
+    let ids: Vec<TableId> = keys.iter().map(|k| k.id()).collect();
+    let total: usize = keys.iter().map(|k| k.wavelengths_nm.len()).sum();
+    loop {
+        if job.cancel_requested() {
+            crate::chunks::remove_plan(state, &prepared.id).await;
+            return Some(Err(Failure::Cancelled(job.cancel_reason())));
+        }
+        let mut done = 0;
+        for (id, k) in ids.iter().zip(&keys) {
+            if store.exists(id).await.unwrap_or(false) {
+                done += k.wavelengths_nm.len();
+            }
+        }
+        job.set_progress(done as f64 / total.max(1) as f64);
+        if done == total {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    let mut parts = Vec::with_capacity(ids.len());
+    for id in &ids {
+        match state.lookup_store(id).await {
+            Ok(Some(e)) => parts.push(e.table.clone()),
+            // A chunk removed (corrupt) or unreadable since: asking again starts over.
+            _ => {
+                return Some(Err(Failure::Internal(format!(
+                    "chunk {id} of a split table could not be read back"
+                ))));
+            }
+        }
+    }
+    let table = crate::chunks::assemble(&prepared.key, &parts);
+    let bytes = match encode(&table, &EncodeOptions::default()) {
+        Ok(b) => Bytes::from(b),
+        Err(e) => {
+            return Some(Err(Failure::Internal(format!(
+                "the assembled table does not encode: {e}"
+            ))));
+        }
+    };
+    let entry = keep(state, prepared, table.narrowed(), bytes).await;
+    state.metrics().tables_assembled.inc();
+    tracing::info!(table = %prepared.id, chunks = ids.len(), "assembled from its chunks");
+    crate::chunks::remove_plan(state, &prepared.id).await;
+    for id in &ids {
+        let _ = store.delete(id).await;
+        let _ = claims::clear(store, id).await;
+    }
+    Some(Ok(entry))
 }
 
 #[cfg(test)]

@@ -18,11 +18,13 @@
 //! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
 //! header-read timeout, the head limits), [`auth`] (the optional bearer token),
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`] (computations and their jobs),
-//! [`claims`] (which replica computes a table, and the job records in the store), [`metrics`], [`routes`] (one file
+//! [`claims`] (which replica computes a table, and the job records in the store), [`chunks`]
+//! (big tables split into wavelength chunks over the replicas), [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod auth;
 pub mod cache;
+pub mod chunks;
 pub mod claims;
 pub mod config;
 pub mod conn;
@@ -275,6 +277,7 @@ pub async fn serve_on(
     };
     let st = state.clone();
     tokio::spawn(async move { check_conditional_create(&st).await });
+    let scout = tokio::spawn(chunks::scout(state.clone()));
     // What a crash just before this start left is not yet old enough for `Store::open`'s sweep.
     let store = state.store().clone();
     let sweep = tokio::spawn(async move {
@@ -289,6 +292,7 @@ pub async fn serve_on(
     )
     .await;
     sweep.abort();
+    scout.abort();
     let grace = state.config().shutdown_grace();
     let left = state.jobs().drain(grace).await;
     if left > 0 {

@@ -55,6 +55,11 @@ impl TableSource for LutSource {
         self.compute_job(prepared, &Report(progress))
     }
 
+    /// The builder integrates each wavelength on its own (`grouped_build_equals_one_build`).
+    fn splits_by_wavelength(&self) -> bool {
+        true
+    }
+
     fn compute_job(
         &self,
         prepared: &CostedKey,

@@ -79,6 +79,7 @@ pub struct Metrics {
     pub tables_not_stored: Counter,
     pub refusals: Family<ReasonLabels, Counter>,
     pub jobs_followed: Counter,
+    pub tables_assembled: Counter,
     pub jobs_taken_over: Counter,
     pub claims_lost: Counter,
     pub jobs_cancelled: Counter,
@@ -190,6 +191,12 @@ impl Metrics {
             "Computations this replica followed because another replica held their claim",
             jobs_followed.clone(),
         );
+        let tables_assembled = Counter::default();
+        registry.register(
+            "tables_assembled",
+            "Tables split into wavelength chunks that this replica put together",
+            tables_assembled.clone(),
+        );
         let jobs_taken_over = Counter::default();
         registry.register(
             "jobs_taken_over",
@@ -255,6 +262,7 @@ impl Metrics {
             tables_not_stored,
             refusals,
             jobs_followed,
+            tables_assembled,
             jobs_taken_over,
             claims_lost,
             jobs_cancelled,

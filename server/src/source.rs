@@ -25,6 +25,13 @@ pub trait TableSource: Send + Sync + 'static {
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<Table, ComputeError>;
 
+    /// Whether a table's wavelengths are computed independently of each other, each to the same
+    /// numbers whatever other wavelengths the table holds: then a big table may be split into
+    /// wavelength chunks computed apart and put together (`chunks.rs`). False unless a source says.
+    fn splits_by_wavelength(&self) -> bool {
+        false
+    }
+
     /// [`TableSource::compute`] for a job: progress through `job`, which also says when the job
     /// has been cancelled. A source that can stop between parts of its work checks
     /// [`JobProgress::cancelled`] there; every source stops at its next progress report anyway

@@ -279,6 +279,11 @@ impl Store {
         self.sibling("jobs").child(id.as_str())
     }
 
+    /// `<prefix>/chunkplans`: the plans of tables split into wavelength chunks (`chunks.rs`).
+    pub fn chunk_plans(&self) -> Path {
+        self.sibling("chunkplans")
+    }
+
     /// The objects directly under `dir`.
     pub async fn list(&self, dir: &Path) -> Result<Vec<ObjectMeta>, StoreError> {
         Ok(self.inner.list_with_delimiter(Some(dir)).await?.objects)

@@ -111,7 +111,11 @@ pub(crate) async fn obtain(state: &AppState, prepared: CostedKey, instance: &str
         return TableState::Refused(p.instance(instance));
     }
     match state.jobs().join_or_start(state, prepared) {
-        Ok(Ok(flight)) => TableState::Computing(flight),
+        Ok(Ok(flight)) => {
+            // Claimed (or found claimed) in the store first: any replica answers for its job.
+            flight.settled().await;
+            TableState::Computing(flight)
+        }
         Ok(Err(entry)) => TableState::Ready(entry),
         Err(full) => {
             state.metrics().refuse("pool_full");

@@ -1168,3 +1168,51 @@ impl Deploy {
         }
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_chunked_table_equals_the_unchunked_one_and_its_chunks_spread_over_the_replicas() {
+    let _g = serial().await;
+    // Every table over 0.2 s estimated is split into chunks of 4 wavelengths; one worker each.
+    let Some(d) = Deploy::up(&[
+        ("GLORY_INLINE_SECONDS", "0"),
+        ("GLORY_CHUNK_S", "0.2"),
+        ("GLORY_CHUNK_WAVELENGTHS", "4"),
+        ("GLORY_WORKERS", "1"),
+    ]) else {
+        return;
+    };
+    let body = slow(21, 31);
+    let r = d.post(&d.lb, &body).await;
+    assert_eq!(r.status(), 202);
+    let job = r.headers()["location"].to_str().unwrap().to_string();
+    let id = job.trim_start_matches("/v1/jobs/").to_string();
+    let (v, _) = d.follow_through_lb(&job).await;
+    assert_eq!(v["state"], "done");
+    let served = d.get(format!("{}/v1/luts/{id}", d.lb)).await;
+    assert_eq!(served.status(), 200);
+    let served = served.bytes().await.unwrap();
+    let expected = tokio::task::spawn_blocking(move || one_replica_build(&body))
+        .await
+        .unwrap();
+    assert!(
+        served == expected,
+        "the assembled table is the one-replica build"
+    );
+    // Six chunks (21 wavelengths by 4), computed over more than one replica, put together once;
+    // only the table stays in the store.
+    assert_eq!(d.computed_in_all().await, 6.0);
+    let mut assembled = 0.0;
+    let mut computing = 0;
+    for r in &d.replicas {
+        assembled += d.metric(r, "glory_tables_assembled_total").await;
+        if d.computed(r).await > 0.0 {
+            computing += 1;
+        }
+    }
+    assert_eq!(assembled, 1.0);
+    assert!(
+        computing >= 2,
+        "the chunks spread over {computing} replica(s)"
+    );
+    assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
+}
