@@ -64,7 +64,7 @@ pub fn assemble(key: &TableKey, parts: &[Table]) -> Table {
         cback_um2_sr: cat(|t| &t.cback_um2_sr),
         p11: cat(|t| &t.p11),
         dolp: cat(|t| &t.dolp),
-        moments: parts[0].moments.clone(),
+        moments: parts[0].moments,
         tolerance: key.tolerance,
         error_estimate: parts.iter().map(|t| t.error_estimate).fold(0.0, f64::max),
         precision: key.precision,
