@@ -17,12 +17,16 @@
 //!
 //! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
 //! header-read timeout, the head limits), [`auth`] (the optional bearer token),
-//! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`], [`metrics`], [`routes`] (one file
+//! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`] (computations and their jobs),
+//! [`claims`] (which replica computes a table, and the job records in the store), [`chunks`]
+//! (big tables split into wavelength chunks over the replicas), [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod admission;
 pub mod auth;
 pub mod cache;
+pub mod chunks;
+pub mod claims;
 pub mod config;
 pub mod conn;
 pub mod jobs;
@@ -81,7 +85,13 @@ impl AppState {
         let budget = usize::try_from(config.memory_budget_bytes).unwrap_or(usize::MAX);
         AppState(Arc::new(Inner {
             cache: MemoryCache::new(budget),
-            jobs: Jobs::new(config.workers, config.max_queue),
+            jobs: Jobs::new(
+                config.workers,
+                config.max_queue,
+                config.lease(),
+                config.job_grace(),
+                replica_name(&config),
+            ),
             store,
             source,
             metrics: Arc::new(Metrics::new()),
@@ -215,6 +225,14 @@ impl AppState {
     }
 }
 
+/// This process's name in the job records it writes: the host (`HOSTNAME`, a pod's name in
+/// Kubernetes), the listening address and a random suffix (a restarted replica is another owner).
+fn replica_name(config: &Config) -> String {
+    let host = std::env::var("HOSTNAME").unwrap_or_default();
+    let suffix = uuid::Uuid::new_v4().simple().to_string();
+    format!("{host}/{}/{}", config.listen, &suffix[..8])
+}
+
 /// The router with every route and middleware: what [`serve`] runs and tests drive.
 pub fn app(state: AppState) -> Router {
     let x_request_id = HeaderName::from_static("x-request-id");
@@ -345,6 +363,9 @@ pub async fn serve_on(
         st.0.shutting_down.store(true, Ordering::Relaxed);
         tracing::info!("shutting down: no new connections");
     };
+    let st = state.clone();
+    tokio::spawn(async move { check_conditional_create(&st).await });
+    let scout = tokio::spawn(chunks::scout(state.clone()));
     // What a crash just before this start left is not yet old enough for `Store::open`'s sweep.
     let store = state.store().clone();
     let sweep = tokio::spawn(async move {
@@ -359,6 +380,7 @@ pub async fn serve_on(
     )
     .await;
     sweep.abort();
+    scout.abort();
     let grace = state.config().shutdown_grace();
     let left = state.jobs().drain(grace).await;
     if left > 0 {
@@ -379,6 +401,25 @@ pub async fn serve(config: Config, source: Arc<dyn TableSource>) -> Result<(), S
     serve_on(listener, state, shutdown_signal())
         .await
         .map_err(|e| e.to_string())
+}
+
+/// Checks, once at start, that the store honours conditional creates (claims rely on them), and
+/// says so in the log and in `glory_store_conditional_create`.
+async fn check_conditional_create(state: &AppState) {
+    match state.store().conditional_create_honoured().await {
+        Ok(true) => {
+            state.metrics().conditional_create.set(1);
+            tracing::info!(
+                "the store honours conditional creates: one replica computes each table"
+            );
+        }
+        Ok(false) => tracing::warn!(
+            "the store does not honour conditional creates (If-None-Match): claims cannot exclude each other, and replicas may compute the same table at once (the same bytes)"
+        ),
+        Err(e) => {
+            tracing::warn!(error = %store::error_chain(&e), "cannot check the store's conditional creates now")
+        }
+    }
 }
 
 /// What `main` calls: sets up logging and the runtime, serves, and returns the exit code (1 with
