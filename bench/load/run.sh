@@ -21,10 +21,13 @@ NGINX=${NGINX:-/usr/sbin/nginx}
 WRK=${WRK:-wrk}
 
 cd "$ROOT"
-cargo build --release --bin glory-server
-cargo build --release --manifest-path bench/load/Cargo.toml
 TARGET=${CARGO_TARGET_DIR:-}
-SERVER=${TARGET:-$ROOT/target}/release/glory-server
+# SERVER=path/to/glory-server skips its release build (e.g. a binary built already).
+if [ -z "${SERVER:-}" ]; then
+    cargo build --release --bin glory-server
+    SERVER=${TARGET:-$ROOT/target}/release/glory-server
+fi
+cargo build --release --manifest-path bench/load/Cargo.toml
 LOAD=${TARGET:-$ROOT/bench/load/target}/release/glory-load
 
 TMP=$(mktemp -d)

@@ -8,6 +8,7 @@ mod deploy_local;
 mod http;
 mod http_extras;
 mod isolation;
+mod memory;
 mod openapi;
 mod page_chromium;
 mod real_source;
