@@ -55,11 +55,19 @@ pub async fn get(
     let raw = raw.unwrap_or_default();
     // A query seen before (its parameters in any order) is served before any planning: the
     // normalised query names the picture's key, and the key its bytes.
-    let normalised = normalised_query(&raw);
-    if let Some(key) = normalised
-        .as_deref()
-        .and_then(|q| state.cache().picture_key_of(q))
-    {
+    // The query exactly as sent is tried first (a page or a client repeats its own spelling),
+    // then its normalised form.
+    let exact = state.cache().picture_key_of(&raw);
+    let normalised = if exact.is_some() {
+        None
+    } else {
+        normalised_query(&raw)
+    };
+    if let Some(key) = exact.or_else(|| {
+        normalised
+            .as_deref()
+            .and_then(|q| state.cache().picture_key_of(q))
+    }) {
         let etag = format!("\"{key}\"");
         if luts::if_none_match(&headers, &etag) {
             m.render_outcome("not_modified");
@@ -106,6 +114,9 @@ pub async fn get(
     let key = picture_key(&ids.join("+"), &plan.canonical_query());
     let etag = format!("\"{key}\"");
     if let Some(q) = normalised {
+        if q != raw {
+            state.cache().remember_query(raw.clone(), key.clone());
+        }
         state.cache().remember_query(q, key.clone());
     }
 
