@@ -164,6 +164,7 @@ impl Admission {
 
     /// May `caller` start the computation `prepared`, whose peak memory is estimated at
     /// `peak_bytes`? On yes, its estimate is taken from the caller's budget.
+    #[allow(clippy::result_large_err)] // the problem is the answer; it is built once.
     pub fn admit(
         &self,
         config: &Config,

@@ -265,9 +265,8 @@ pub fn app(state: AppState) -> Router {
 }
 
 /// Compresses textual bodies of at least 256 bytes.
-fn compression() -> tower_http::compression::CompressionLayer<
-    impl tower_http::compression::predicate::Predicate + Clone,
-> {
+fn compression()
+-> tower_http::compression::CompressionLayer<impl tower_http::compression::predicate::Predicate> {
     use tower_http::compression::predicate::{Predicate, SizeAbove};
     let textual = |_: axum::http::StatusCode,
                    _: axum::http::Version,

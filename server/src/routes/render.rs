@@ -245,7 +245,6 @@ fn not_modified(etag: &str) -> Response {
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
 /// each one alone, and names it.
 fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
-    let raw = Some(raw);
     let bad = |pointer: String, detail: String, allowed: Option<String>| {
         let mut p = Problem::new(
             StatusCode::BAD_REQUEST,
@@ -257,7 +256,7 @@ fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
         p.allowed = allowed;
         p
     };
-    let pairs: Vec<(String, String)> = match serde_urlencoded::from_str(raw.unwrap_or("")) {
+    let pairs: Vec<(String, String)> = match serde_urlencoded::from_str(raw) {
         Ok(p) => p,
         Err(e) => {
             return bad(
