@@ -23,5 +23,11 @@ data:
   # so an Ingress's idle upstream keep-alive should be shorter.
   GLORY_HEADER_READ_TIMEOUT_S: "10"
   GLORY_SHUTDOWN_GRACE_S: "30"
+  # Who may compute: behind the Ingress every connection comes from it, so budgets are keyed by
+  # the X-Forwarded-For it appends. Budgets are per replica (a client may spend one on each).
+  GLORY_TRUST_FORWARDED_FOR: "true"
+  GLORY_CLIENT_BUDGET_SECONDS: "3600"
+  GLORY_BUDGET_WINDOW_S: "3600"
+  GLORY_COMPUTE_MEMORY_BUDGET_BYTES: "1073741824"
   GLORY_LOG_FORMAT: "json"
   RUST_LOG: "info"
