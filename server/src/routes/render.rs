@@ -55,11 +55,19 @@ pub async fn get(
     let raw = raw.unwrap_or_default();
     // A query seen before (its parameters in any order) is served before any planning: the
     // normalised query names the picture's key, and the key its bytes.
-    let normalised = normalised_query(&raw);
-    if let Some(key) = normalised
-        .as_deref()
-        .and_then(|q| state.cache().picture_key_of(q))
-    {
+    // The query exactly as sent is tried first (a page or a client repeats its own spelling),
+    // then its normalised form.
+    let exact = state.cache().picture_key_of(&raw);
+    let normalised = if exact.is_some() {
+        None
+    } else {
+        normalised_query(&raw)
+    };
+    if let Some(key) = exact.or_else(|| {
+        normalised
+            .as_deref()
+            .and_then(|q| state.cache().picture_key_of(q))
+    }) {
         let etag = format!("\"{key}\"");
         if luts::if_none_match(&headers, &etag) {
             m.render_outcome("not_modified");
@@ -107,6 +115,9 @@ pub async fn get(
     let key = picture_key(&tables, &plan.canonical_query());
     let etag = format!("\"{key}\"");
     if let Some(q) = normalised {
+        if q != raw {
+            state.cache().remember_query(raw.clone(), key.clone());
+        }
         state.cache().remember_query(q, key.clone());
     }
 
@@ -238,7 +249,6 @@ fn not_modified(etag: &str, tables: Option<&str>) -> Response {
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
 /// each one alone, and names it.
 fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
-    let raw = Some(raw);
     let bad = |pointer: String, detail: String, allowed: Option<String>| {
         let mut p = Problem::new(
             StatusCode::BAD_REQUEST,
@@ -250,7 +260,7 @@ fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
         p.allowed = allowed;
         p
     };
-    let pairs: Vec<(String, String)> = match serde_urlencoded::from_str(raw.unwrap_or("")) {
+    let pairs: Vec<(String, String)> = match serde_urlencoded::from_str(raw) {
         Ok(p) => p,
         Err(e) => {
             return bad(
