@@ -68,6 +68,15 @@ impl TableSource for LutSource {
         let p = plan(prepared)?;
         Ok(build_in_groups(&p, WAVELENGTHS_AT_ONCE, job)?.table)
     }
+
+    /// The builder's peak memory above the process's, by [`peak_bytes_of`].
+    fn peak_bytes(&self, prepared: &CostedKey) -> f64 {
+        match glory_request::prepare_key(prepared.key.clone()) {
+            Ok(p) => peak_bytes_of(&p),
+            // A key that does not prepare fails before any work.
+            Err(_) => 0.0,
+        }
+    }
 }
 
 /// The plan of a prepared key (the optics request and its estimate).
@@ -255,15 +264,6 @@ mod tests {
         // holds more than its quarter of the work.
         let first = (g.work[0] + g.work[1]) / total;
         assert!(first > 0.25, "the first group is {first:.3} of the work");
-    }
-
-    /// The builder's peak memory above the process's, by [`peak_bytes_of`].
-    fn peak_bytes(&self, prepared: &CostedKey) -> f64 {
-        match glory_request::prepare_key(prepared.key.clone()) {
-            Ok(p) => peak_bytes_of(&p),
-            // A key that does not prepare fails before any work.
-            Err(_) => 0.0,
-        }
     }
 }
 
