@@ -17,7 +17,9 @@
 #   GLORY_REPLICAS      number of replicas (default 3)
 #   GLORY_NGINX_WORKERS nginx worker processes (default auto: one per CPU)
 #   GLORY_REPLICA_ARGS  extra flags for every replica (e.g. "--workers 1"); GLORY_* variables in
-#                       the environment reach the replicas too (GLORY_AUTH_TOKEN, …)
+#                       the environment reach the replicas too (GLORY_AUTH_TOKEN, …);
+#                       GLORY_TRUST_FORWARDED_FOR defaults to true here, since nginx appends
+#                       X-Forwarded-For: the per-client budgets key on the client, not on nginx
 #
 # The state directory holds: env (ports, URLs, credentials; KEY=VALUE lines), pid/<name> (one
 # file per process started), log/<name>.log, bin/start-<name>.sh (restarts one component the way
@@ -173,6 +175,7 @@ for i in $(seq 1 "$N"); do
   port=${REPLICA_PORTS[$((i - 1))]}
   write_starter "replica-$i" env NO_COLOR=1 AWS_ACCESS_KEY_ID="$ACCESS_KEY" AWS_SECRET_ACCESS_KEY="$SECRET_KEY" \
     AWS_REGION="$REGION" GLORY_S3_ENDPOINT="$S3_ENDPOINT" \
+    GLORY_TRUST_FORWARDED_FOR="${GLORY_TRUST_FORWARDED_FOR:-true}" \
     "$SERVER" --listen "127.0.0.1:$port" --store "s3://$BUCKET/$PREFIX" "${EXTRA[@]}"
   "$STATE/bin/start-replica-$i.sh"
   REPLICA_URLS+=("http://127.0.0.1:$port")
