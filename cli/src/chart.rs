@@ -699,3 +699,200 @@ fn plot_stability(
     root.present().map_err(plot_err)?;
     Ok(())
 }
+
+/// One row of `builder-growth.csv` (written by `optics/examples/builder_growth.rs`,
+/// `bench/growth/run.sh`): one table built, by glory's builder or a peer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GrowthRow {
+    /// `glory`, `glory-1band` (the builder without its size bands) or `scatrs`.
+    pub code: String,
+    pub r_eff_um: f64,
+    pub v_eff: f64,
+    /// 601 (the glory slice, 150–180°) or 1801 (the full sphere).
+    pub angles: usize,
+    /// glory's tolerance, or scatrs' rtol.
+    pub tolerance: f64,
+    /// User + system CPU seconds of the build.
+    pub cpu_s: f64,
+}
+
+/// The rows of a growth CSV (header first; the columns [`GrowthRow`] names, by header name).
+pub fn read_growth_csv(text: &str) -> Result<Vec<GrowthRow>, String> {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or("growth CSV: empty")?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or(format!("growth CSV: no column {name}"))
+    };
+    let (c, r, v, a, t, s) = (
+        col("code")?,
+        col("r_eff_um")?,
+        col("v_eff")?,
+        col("angles")?,
+        col("tolerance")?,
+        col("cpu_s")?,
+    );
+    lines
+        .enumerate()
+        .map(|(i, l)| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| -> Result<f64, String> {
+                f.get(k).and_then(|v| v.parse().ok()).ok_or(format!(
+                    "growth CSV line {}: column {k} is not a number",
+                    i + 2
+                ))
+            };
+            Ok(GrowthRow {
+                code: f.get(c).unwrap_or(&"").to_string(),
+                r_eff_um: num(r)?,
+                v_eff: num(v)?,
+                angles: num(a)? as usize,
+                tolerance: num(t)?,
+                cpu_s: num(s)?,
+            })
+        })
+        .collect()
+}
+
+/// Least-squares slope of ln(CPU s) against ln(r_eff) over the rows with r_eff in [lo, hi]: the
+/// cost exponent.
+pub fn growth_exponent(rows: &[&GrowthRow], lo: f64, hi: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.r_eff_um >= lo && r.r_eff_um <= hi && r.cpu_s > 0.0)
+        .map(|r| (r.r_eff_um.ln(), r.cpu_s.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// `glory chart growth`: draw the builder's CPU seconds against r_eff from the CSV beside `png`
+/// (written by `bench/growth/run.sh`), the glory slice and the full sphere side by side, one line per
+/// (code, v_eff, tolerance), the cost exponent between 10 and 50 µm in the legend. Returns the rows.
+pub fn growth(png: &Path) -> Result<Vec<GrowthRow>, String> {
+    let csv = csv_path(png);
+    let text = std::fs::read_to_string(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let rows = read_growth_csv(&text)?;
+    if rows.is_empty() {
+        return Err(format!("{}: no rows", csv.display()));
+    }
+    crate::plot_font::register()?;
+    let root = BitMapBackend::new(png, (1400, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (top, body) = root.split_vertically(40);
+    top.draw(&Text::new(
+        "glory: the table builder's CPU seconds against droplet size (gamma, m = 1.333, 550 nm; shared 2-core machine)",
+        (20, 10),
+        ("sans-serif", 20).into_font(),
+    ))
+    .map_err(plot_err)?;
+    let panels = body.split_evenly((1, 2));
+    let y0 = rows
+        .iter()
+        .map(|r| r.cpu_s)
+        .filter(|&s| s > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let y1 = rows.iter().map(|r| r.cpu_s).fold(0.0, f64::max);
+    for (area, (angles, label)) in panels.iter().zip([
+        (601, "glory slice, 601 angles 150–180°"),
+        (1801, "full sphere, 1801 angles 0–180°"),
+    ]) {
+        let mut chart = ChartBuilder::on(area)
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .caption(label, ("sans-serif", 18))
+            .build_cartesian_2d((1.5f64..60.0).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("r_eff, µm")
+            .y_desc("CPU seconds (user + system)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| format!("{v}"))
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(plot_err)?;
+        let mut keys: Vec<(String, String, String)> = Vec::new();
+        for r in rows.iter().filter(|r| r.angles == angles) {
+            let k = (
+                r.code.clone(),
+                format!("{}", r.v_eff),
+                format!("{:e}", r.tolerance),
+            );
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+        for (i, (code, v, tol)) in keys.iter().enumerate() {
+            let mut line: Vec<&GrowthRow> = rows
+                .iter()
+                .filter(|r| {
+                    r.angles == angles
+                        && &r.code == code
+                        && &format!("{}", r.v_eff) == v
+                        && &format!("{:e}", r.tolerance) == tol
+                        && r.cpu_s > 0.0
+                })
+                .collect();
+            line.sort_by(|a, b| a.r_eff_um.total_cmp(&b.r_eff_um));
+            let colour = growth_colour(code, i);
+            let slope = growth_exponent(&line, 10.0, 50.0)
+                .map_or(String::new(), |e| format!(", exponent 10–50 µm {e:.2}"));
+            let what = if code == "scatrs" { "rtol" } else { "tol" };
+            let style = if tol.starts_with("1e-2") || tol.starts_with("1e-4") {
+                colour.stroke_width(1)
+            } else {
+                colour.stroke_width(3)
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    line.iter().map(|r| (r.r_eff_um, r.cpu_s)),
+                    style,
+                ))
+                .map_err(plot_err)?
+                .label(format!("{code} v_eff {v} {what} {tol}{slope}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            chart
+                .draw_series(
+                    line.iter()
+                        .map(|r| Circle::new((r.r_eff_um, r.cpu_s), 3, colour.filled())),
+                )
+                .map_err(plot_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(plot_err)?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(rows)
+}
+
+fn growth_colour(code: &str, i: usize) -> RGBColor {
+    let shade = (i % 4) as u8 * 40;
+    match code {
+        "glory" => RGBColor(20 + shade / 2, 80 + shade, 200),
+        "glory-1band" => RGBColor(120 + shade, 120 + shade, 120 + shade),
+        _ => RGBColor(220, 60 + shade, 40),
+    }
+}

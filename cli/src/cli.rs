@@ -54,6 +54,16 @@ enum ChartCommand {
     /// Map each method's single-sphere error in 170–180° over (x, Re m, Im m): where it holds,
     /// misses its tolerance, is refused or breaks (writes PATH and PATH.csv).
     Stability(ChartArgs),
+    /// Draw the table builder's CPU seconds against droplet size from the CSV beside PATH (written
+    /// by bench/growth/run.sh, which measures it), the cost exponent in the legend.
+    Growth(GrowthArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct GrowthArgs {
+    /// Where to write the PNG; the CSV it reads is beside it with the extension .csv.
+    #[arg(long, short)]
+    out: std::path::PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -345,6 +355,10 @@ fn run_chart(c: ChartCommand) -> Result<String, UsageError> {
         }
         ChartCommand::Stability(a) => {
             let rows = crate::chart::stability(&a.out, a.quick).map_err(UsageError)?;
+            (a.out, rows.len())
+        }
+        ChartCommand::Growth(a) => {
+            let rows = crate::chart::growth(&a.out).map_err(UsageError)?;
             (a.out, rows.len())
         }
     };

@@ -21,13 +21,14 @@ pub struct CostEstimate {
     pub core_seconds: f64,
 }
 
-/// Seconds per unit of the estimate's cost model, measured on this machine (BENCHMARKS.md §2.1, one
-/// thread, the glory slice at tolerance 1e-3): per (term × angle × radius) of the batched sums, with
-/// their rows, stores and the |S|² accumulation (≈ 0.13 ns for the kernel alone); and per term and
-/// radius of the coefficient lanes (≈ 10 ns per lane and order, over the lanes' top order, which
-/// runs past the terms). Used only for estimates; the test `estimate_follows_the_build` holds the
-/// counted parts to the build's own counts.
-const NS_PER_TERM_ANGLE: f64 = 0.18;
+/// Seconds per unit of the estimate's cost model, measured on this machine: per (term × angle ×
+/// radius) of the batched sums, with their rows, stores and the |S|² accumulation (0.18 ns on the
+/// quiet glory slice of BENCHMARKS.md §2.1, one thread; 0.26 ns with the size bands' smaller
+/// tables and on the larger droplets' tables that outgrow the caches, §2.4: 0.22 between); and per
+/// term and radius of the coefficient lanes (≈ 10 ns per lane and order, over the lanes' top
+/// order, which runs past the terms). Used only for estimates; the test `estimate_follows_the_build`
+/// holds the counted parts to the build's own counts.
+const NS_PER_TERM_ANGLE: f64 = 0.22;
 const NS_PER_TERM: f64 = 12.0;
 /// Of the radii a wavelength evaluates, the share in the final panels, which the full stage sums at
 /// every node (measured on the glory slice: 60 180 of 120 375 at 1e-3, 0.47–0.52 at 1e-2…1e-4); the
