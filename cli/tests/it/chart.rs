@@ -208,3 +208,45 @@ fn scene_sized_table_is_within_the_colour_target_and_cheaper() {
     let img_c = render::render(&scene, &Droplets::from_table(&tc).unwrap(), &|_| {}).unwrap();
     assert!(chart::delta_e(&img_c, &img_f).unwrap().0 > picture::DEFAULT_DELTA_E_TARGET);
 }
+
+/// `glory chart growth` draws the CSV beside its PNG (as `bench/growth/run.sh` writes it) and
+/// leaves the CSV as it was; the fitted exponent of a cubic cost is 3.
+#[test]
+fn growth_draws_the_csv_beside_it() {
+    let rows: Vec<String> = [2.0f64, 10.0, 20.0, 50.0]
+        .iter()
+        .flat_map(|&r| {
+            [
+                format!("glory,{r},0.1,601,1e-3,{},1,1,1,1,1,NaN", 1e-3 * r.powi(3)),
+                format!("scatrs,{r},0.1,1801,1e-5,{},1,,,,,", 2e-3 * r.powi(3)),
+            ]
+        })
+        .collect();
+    let text = format!(
+        "code,r_eff_um,v_eff,angles,tolerance,cpu_s,wall_s,radii,terms,work,error_estimate,true_error\n{}\n",
+        rows.join("\n")
+    );
+    let parsed = chart::read_growth_csv(&text).unwrap();
+    assert_eq!(parsed.len(), 8);
+    let glory_rows: Vec<&chart::GrowthRow> = parsed.iter().filter(|r| r.code == "glory").collect();
+    let e = chart::growth_exponent(&glory_rows, 10.0, 50.0).unwrap();
+    assert!((e - 3.0).abs() < 1e-9, "exponent {e}");
+    assert!(chart::read_growth_csv("code,r_eff_um\nglory,2\n").is_err());
+    if !have_font() {
+        return;
+    }
+    let dir = tmp("growth");
+    let png = dir.join("builder-growth.png");
+    std::fs::write(chart::csv_path(&png), &text).unwrap();
+    let out = glory(&["chart", "growth", "-o", png.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    decode_png(&png);
+    assert_eq!(
+        std::fs::read_to_string(chart::csv_path(&png)).unwrap(),
+        text
+    );
+}
