@@ -44,7 +44,7 @@
 //! stage splits the size range into **size bands** [`BAND_RATIO`] = 1.25 apart in x (from the
 //! largest droplet down; at most 24, their tables together within [`BATCH_TABLE_MAX_BYTES`]), each
 //! summed at the nodes of its own top order: on the glory slice 31 % fewer (term × angle × radius)
-//! units than at the largest droplet's nodes, 42 % on the full sphere. Each band's sums go to the
+//! units than at the largest droplet's nodes, 39 % on the full sphere (r_eff 10 µm; BENCHMARKS.md §2.4). Each band's sums go to the
 //! requested angles by the exact map once, at the end; each panel's error estimate, and the scale
 //! the refinement compares it with, by a local interpolation (to about 1e-4 of the values).
 //!
