@@ -56,6 +56,9 @@ enum ChartCommand {
     /// code (this engine and its peers) against the arbitrary-precision oracle over x 1e-6…1e5,
     /// Re m 0.5…10, Im m 0…10 (writes PATH-codes.png and PATH-codes.csv).
     Stability(StabilityArgs),
+    /// Draw the table builder's CPU seconds against droplet size from the CSV beside PATH (written
+    /// by bench/growth/run.sh, which measures it), the cost exponent in the legend.
+    Growth(GrowthArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -65,6 +68,13 @@ struct StabilityArgs {
     /// The folder of the oracle's values and the peers' answers (oracle.csv, peers.csv, scatrs.csv).
     #[arg(long, default_value = "bench/stability")]
     data: std::path::PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct GrowthArgs {
+    /// Where to write the PNG; the CSV it reads is beside it with the extension .csv.
+    #[arg(long, short)]
+    out: std::path::PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -447,6 +457,10 @@ fn run_chart(c: ChartCommand) -> Result<String, UsageError> {
                 codes.display(),
                 crate::chart::csv_path(&codes).display(),
             ));
+        }
+        ChartCommand::Growth(a) => {
+            let rows = crate::chart::growth(&a.out).map_err(UsageError)?;
+            (a.out, rows.len())
         }
     };
     Ok(format!(
