@@ -402,6 +402,17 @@ pub fn pareto<F: Fn(&SpeedRow) -> f64>(rows: &[SpeedRow], error: F) -> Vec<usize
     front
 }
 
+/// The label of a chart's row axis at `v`: the row's value where `v` is a row's index, else none
+/// (a heat map's rows are drawn at the integers).
+pub(crate) fn row_label<T: std::fmt::Display>(rows: &[T], v: f64) -> String {
+    let i = v.round();
+    if i >= 0.0 && (i as usize) < rows.len() && (v - i).abs() < 1e-6 {
+        rows[i as usize].to_string()
+    } else {
+        String::new()
+    }
+}
+
 fn plot_err<E: std::fmt::Display>(e: E) -> String {
     format!("chart: {e}")
 }
@@ -686,14 +697,7 @@ fn plot_stability(
                 .x_labels(6)
                 .x_label_formatter(&|v| format!("{:.0}", 10f64.powf(*v)))
                 .y_labels(res.len())
-                .y_label_formatter(&|v| {
-                    let i = v.round() as isize;
-                    if i >= 0 && (i as usize) < res.len() && (v - i as f64).abs() < 1e-6 {
-                        format!("{}", res[i as usize])
-                    } else {
-                        String::new()
-                    }
-                })
+                .y_label_formatter(&|v| crate::chart::row_label(res, *v))
                 .label_style(("sans-serif", 10))
                 .x_desc("x")
                 .y_desc("Re m")

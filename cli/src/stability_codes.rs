@@ -456,14 +456,7 @@ fn plot(path: &Path, cells: &[OracleCell], rows: &[CodeRow]) -> Result<(), Strin
                 .x_labels(6)
                 .x_label_formatter(&|v| format!("1e{:.0}", v))
                 .y_labels(res.len())
-                .y_label_formatter(&|v| {
-                    let i = v.round() as isize;
-                    if i >= 0 && (i as usize) < res.len() && (v - i as f64).abs() < 1e-6 {
-                        format!("{}", res[i as usize])
-                    } else {
-                        String::new()
-                    }
-                })
+                .y_label_formatter(&|v| crate::chart::row_label(&res, *v))
                 .label_style(("sans-serif", 10))
                 .x_desc("x")
                 .y_desc("Re m")

@@ -295,17 +295,8 @@ impl Server {
         id: &TableId,
         progress: &(dyn Fn(Event) + Sync),
     ) -> Result<Fetched, RemoteError> {
-        // The expanded key, not the user's spelling: the server keys it to the same id, and no
-        // local-only shorthand (`@FILE.json`) leaves this machine.
-        let body = serde_json::json!({
-            "distribution": key.distribution,
-            "wavelengths_nm": key.wavelengths_nm,
-            "angles_deg": key.angles_deg,
-            "index": key.index,
-            "medium_index": key.medium_index,
-            "tolerance": key.tolerance,
-            "precision": key.precision,
-        });
+        // The expanded key, not the user's spelling (`glory_request::key_body`).
+        let body = glory_request::key_body(key);
         let body = serde_json::to_vec(&body).map_err(|e| RemoteError::Protocol {
             url: self.base.clone(),
             reason: e.to_string(),

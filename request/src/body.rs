@@ -6,7 +6,7 @@ use std::cell::RefCell;
 use std::fmt;
 use std::sync::LazyLock;
 
-use glory_format::{DistributionSpec, IndexModel};
+use glory_format::{DistributionSpec, IndexModel, TableKey};
 use serde::de::{self, DeserializeOwned, DeserializeSeed, Deserializer, MapAccess, SeqAccess};
 use serde_json::{Map, Value};
 
@@ -320,6 +320,21 @@ impl TableSpec {
             precision: scalar(obj, "precision", "\"f32\" or \"f64\"")?,
         })
     }
+}
+
+/// The body of `POST /v1/luts` for an expanded key: its canonical fields (everything but the
+/// engine version, which the server adds), so that the server keys it to the same id and no
+/// local-only shorthand (`@FILE.json`) leaves the machine that expanded it.
+pub fn key_body(key: &TableKey) -> Value {
+    serde_json::json!({
+        "distribution": key.distribution,
+        "wavelengths_nm": key.wavelengths_nm,
+        "angles_deg": key.angles_deg,
+        "index": key.index,
+        "medium_index": key.medium_index,
+        "tolerance": key.tolerance,
+        "precision": key.precision,
+    })
 }
 
 #[cfg(test)]

@@ -44,7 +44,7 @@ pub mod field_error;
 pub mod number;
 pub mod table;
 
-pub use body::{BODY_FIELDS, BodyError, parse_json};
+pub use body::{BODY_FIELDS, BodyError, key_body, parse_json};
 pub use distribution::{parse_distribution, truncated};
 pub use field_error::FieldError;
 pub use number::{short, short_numbers};

@@ -95,15 +95,7 @@ pub async fn remove_plan(state: &AppState, id: &TableId) {
 
 /// The prepared key of a chunk (as this replica's source prepares it).
 pub fn prepare(state: &AppState, key: &TableKey) -> Option<crate::CostedKey> {
-    let body = serde_json::json!({
-        "distribution": key.distribution,
-        "wavelengths_nm": key.wavelengths_nm,
-        "angles_deg": key.angles_deg,
-        "index": key.index,
-        "medium_index": key.medium_index,
-        "tolerance": key.tolerance,
-        "precision": key.precision,
-    });
+    let body = glory_request::key_body(key);
     let spec = glory_request::TableSpec::from_body(&body).ok()?;
     let p = state.source().prepare(&spec).ok()?;
     (p.id == key.id()).then_some(p)
