@@ -4,7 +4,8 @@
 #   - the table client builds without plotting, command-line or image crates;
 #   - the request layer and the format know nothing of the renderer, the client or HTTP;
 #   - the exports read tables (format, optics) and link no request layer, renderer, client or server.
-#   - the Python module links neither the CLI nor the server, nor image or plotting crates.
+#   - the Python module links neither the CLI nor the server, nor plotting or PNG crates (exr it
+#     links through the exports' texture writer).
 # Exits non-zero naming the first dependency that breaks the map.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,7 +30,7 @@ forbid glory-format glory-optics glory-request glory-render glory-client
 forbid glory-optics glory-format glory-request glory-render glory-client
 forbid glory-render glory-client glory-server ureq axum tokio plotters clap
 forbid glory-export glory-request glory-render glory-client glory-server glory-cli ureq axum tokio png plotters clap
-forbid glory-python glory-cli glory-server axum tokio plotters clap indicatif png exr
+forbid glory-python glory-cli glory-server axum tokio plotters clap indicatif png
 n_client=$(deps glory-client | wc -l)
 n_cli=$(deps glory-cli | wc -l)
 n_server=$(deps glory-server | wc -l)

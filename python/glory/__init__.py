@@ -4,6 +4,8 @@
 * :func:`build_table`, :func:`open_table`, :class:`Client` — size-averaged droplet tables
   (built here, read from a ``.glorylut`` file, or fetched from a glory server), as :class:`Table`
   objects whose arrays are numpy arrays, with :meth:`Table.to_xarray` and :meth:`Table.to_netcdf`;
+* :func:`export` and :meth:`Table.export` — tables in the formats of ``glory lut export``
+  (Legendre moments with δ-M, libRadtran netCDF, Mitsuba 3 tabphase, OpenEXR textures);
 * :func:`render` — a picture of the glory, as linear floats and as sRGB.
 
 Conventions (the same in every function): m = n + iκ with κ ≥ 0 absorbing; S1, S2 of Bohren &
@@ -23,6 +25,7 @@ import numpy as np
 from . import _glory
 from ._errors import GloryError, InvalidInputError, ServerError, TableFileError
 from ._glory import ENGINE_VERSION, FORMAT_VERSION, Table
+from ._export import FORMATS as EXPORT_FORMATS, export
 from ._mie import MieResult, mie
 
 __version__ = "0.1.0"
@@ -35,6 +38,8 @@ __all__ = [
     "table_id",
     "Client",
     "Table",
+    "export",
+    "EXPORT_FORMATS",
     "render",
     "Picture",
     "GloryError",

@@ -55,6 +55,7 @@ class Table:
     def save(self, path: Union[str, os.PathLike[str]]) -> None: ...
     def to_xarray(self) -> Any: ...
     def to_netcdf(self, path: Union[str, os.PathLike[str]], *, engine: Optional[str] = None) -> None: ...
+    def export(self, to: str, path: Union[str, os.PathLike[str], None] = None, **settings: Any) -> Any: ...
     def __reduce__(self) -> Tuple[Callable[[bytes], "Table"], Tuple[bytes]]: ...
 
 def mie_batch(
@@ -124,3 +125,18 @@ def render_picture(
     cache: bool,
     cache_dir: Optional[str],
 ) -> Tuple[Any, ...]: ...
+def export_tables(
+    tables: Sequence[Table],
+    to: str,
+    path: Optional[str] = None,
+    *,
+    streams: int = 16,
+    moments: Optional[int] = None,
+    moment_cutoff: float = 1e-5,
+    number_density_cm3: float = 100.0,
+    unit_m: float = 1.0,
+    phase_tolerance: float = 1e-2,
+    sun: str = "etr",
+    white: str = "sun",
+    angles_deg: Optional[str] = None,
+) -> Optional[bytes]: ...

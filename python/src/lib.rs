@@ -9,7 +9,8 @@
 //! * [`table`]: tables built here (`glory_client::Tables` in offline mode), read from a
 //!   `.glorylut` file (`glory_format::decode`) or fetched from a glory server (the client's
 //!   remote code, jobs followed);
-//! * [`render`]: pictures from `glory_render::picture`, the same plan the CLI and the server use.
+//! * [`render`]: pictures from `glory_render::picture`, the same plan the CLI and the server use;
+//! * [`export`]: tables in the formats of `glory-export` (`glory lut export`), the CLI's bytes.
 //!
 //! Errors ([`errors`]) become the Python exceptions of `glory._errors`, with the CLI's one-line
 //! messages (a keyword argument named where the CLI names its flag).
@@ -17,6 +18,7 @@
 use pyo3::prelude::*;
 
 mod errors;
+mod export;
 mod mie;
 mod render;
 mod table;
@@ -42,6 +44,7 @@ fn _glory(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(table::table_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(table::table_id, m)?)?;
     m.add_function(wrap_pyfunction!(render::render_picture, m)?)?;
+    m.add_function(wrap_pyfunction!(export::export_tables, m)?)?;
     m.add_class::<table::Table>()?;
     Ok(())
 }

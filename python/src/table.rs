@@ -188,6 +188,20 @@ impl Table {
             .getattr("to_xarray")?
             .call1((slf,))
     }
+    /// The table in another code's format, as `glory lut export --to TO` writes it (see
+    /// `glory._export.export`).
+    #[pyo3(signature = (to, path=None, **settings))]
+    fn export<'py>(
+        slf: &Bound<'py, Self>,
+        to: Bound<'py, PyAny>,
+        path: Option<Bound<'py, PyAny>>,
+        settings: Option<Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = slf.py();
+        py.import("glory._export")?
+            .getattr("export")?
+            .call((slf, to, path), settings.as_ref())
+    }
     /// Write the table as a CF-conventions netCDF file (see `glory._xarray.to_netcdf`).
     #[pyo3(signature = (path, *, engine=None))]
     fn to_netcdf<'py>(
@@ -204,7 +218,7 @@ impl Table {
     }
 }
 
-fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), Failure> {
+pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), Failure> {
     let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
     let written = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
     written.map_err(|e| {
