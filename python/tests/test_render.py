@@ -69,7 +69,15 @@ def test_render_returns_linear_and_srgb_like_the_cli(glory_cli, tmp_path, cache_
     assert np.all(np.isfinite(pic.linear)) and pic.linear.max() > 0
     assert pic.exposure_scale > 0 and pic.sun_elevation_deg == 20
     assert pic.table.origin == "built" and pic.second_table is None
-    np.testing.assert_array_equal(pic.srgb, np.round(srgb_encode(pic.linear) * 255).astype(np.uint8))
+    # tone="clip": each channel clipped at 1, so the bytes are the sRGB encoding of `linear`.
+    clip = glory.render("fog", sun_elevation_deg=20, tone="clip", **SCENE, cache=cache_dir)
+    np.testing.assert_array_equal(clip.linear, pic.linear)
+    np.testing.assert_array_equal(clip.srgb, np.round(srgb_encode(clip.linear) * 255).astype(np.uint8))
+    # The default tone compresses highlights only: colours whose largest channel is at most 0.8
+    # are left as they are.
+    low = pic.linear.max(axis=2) <= 0.8
+    assert low.any()
+    np.testing.assert_array_equal(pic.srgb[low], clip.srgb[low])
     png = tmp_path / "fog.png"
     subprocess.run(
         [glory_cli, "render", "--preset", "fog", "--sun-elevation-deg", "20", "--width", "48",
