@@ -132,15 +132,19 @@ pub async fn get(
     }
 
     let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
+    // Every table is asked for before the answer: a picture whose tables are not ready starts
+    // them all (the ring slice and the whole-sphere tables compute side by side), and its 503
+    // names the first that is still computing.
     let mut entries = Vec::new();
+    let mut computing = None;
     for p in prepared {
         let entry = match luts::obtain(&state, &caller, p, PATH).await {
             TableState::Ready(entry) => entry,
             TableState::Refused(p) => return refuse(p),
             TableState::Computing(flight) => {
                 if flight.job.estimated_seconds > state.config().inline_seconds {
-                    m.render_outcome("computing");
-                    return computing_response(&flight.job);
+                    computing.get_or_insert(flight.job.clone());
+                    continue;
                 }
                 match flight.wait().await {
                     Ok(entry) => entry,
@@ -152,6 +156,10 @@ pub async fn get(
             }
         };
         entries.push(entry);
+    }
+    if let Some(job) = computing {
+        m.render_outcome("computing");
+        return computing_response(&job);
     }
 
     match render(&state, plan, entries).await {

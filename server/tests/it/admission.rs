@@ -112,8 +112,9 @@ async fn anonymous_pictures_under_a_token_do_not_fill_the_pool() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn anonymous_modes_preview_and_cached() {
     let dir = tempfile::tempdir().unwrap();
-    // The small picture's table at 2e-5 s per unit: about 1.1 s, under the 2 s preview limit.
-    let s = TestServer::start_with_source(dir.path(), source(2e-5), |c| {
+    // The small picture's tables at 5e-7 s per unit: the ring slice about 0.03 s and the coarse
+    // whole sphere of its multiple scattering about 0.9 s, each under the 2 s preview limit.
+    let s = TestServer::start_with_source(dir.path(), source(5e-7), |c| {
         c.auth_token = Some(TOKEN.into());
         c.inline_seconds = 5.0;
     })
@@ -124,7 +125,7 @@ async fn anonymous_modes_preview_and_cached() {
     s.stop().await;
 
     let dir = tempfile::tempdir().unwrap();
-    let s = TestServer::start_with_source(dir.path(), source(2e-5), |c| {
+    let s = TestServer::start_with_source(dir.path(), source(5e-7), |c| {
         c.auth_token = Some(TOKEN.into());
         c.anonymous = Some(AnonymousMode::Cached);
         c.inline_seconds = 5.0;
