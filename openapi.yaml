@@ -22,6 +22,54 @@ info:
     name: MIT OR Apache-2.0
 paths:
   /v1/luts:
+    get:
+      operationId: listLuts
+      summary: The tables held, a page at a time, in id order.
+      description: |
+        The tables of the store and those held only in this replica's memory (the store refused
+        their write: `stored` is false), ordered by id. A page holds at most `limit` tables;
+        `next` is the URL of the following page (null on the last), whose `cursor` is opaque to
+        clients. Each table comes with its key (the `key` of its JSON view, `GET /v1/luts/{id}`)
+        and the length of its file in bytes. A table in the store only is read and decoded for
+        its key, so a page costs at most `limit` decodes; one that fails to decode is left out.
+        An unknown, repeated or malformed parameter is a 400 problem whose `pointer` names it
+        (`/limit`); a `limit` out of range is a 422 problem with `pointer` and `allowed`.
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          description: Tables per page, 100 unless given.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+        - name: cursor
+          in: query
+          required: false
+          description: Where the page starts, from the `next` link of an earlier page.
+          schema:
+            type: string
+            pattern: '^[0-9a-f]{64}$'
+      responses:
+        '200':
+          description: One page of tables.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LutList'
+        '400':
+          $ref: '#/components/responses/Problem'
+        '408':
+          $ref: '#/components/responses/Problem'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '422':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
+        '503':
+          $ref: '#/components/responses/Unavailable'
     post:
       operationId: createLut
       summary: Get a table, computing it unless it is already cached.
@@ -901,6 +949,33 @@ components:
           type: number
         error_estimate:
           type: number
+    LutList:
+      type: object
+      required: [items, next]
+      properties:
+        items:
+          type: array
+          items:
+            type: object
+            required: [id, key, bytes, stored]
+            properties:
+              id:
+                type: string
+                pattern: '^[0-9a-f]{64}$'
+              key:
+                description: The table's key, as in its JSON view.
+                type: object
+              bytes:
+                description: The length of the table file.
+                type: integer
+                minimum: 0
+              stored:
+                description: Whether the store holds it (false: this replica's memory only).
+                type: boolean
+        next:
+          description: The URL of the next page, null on the last.
+          type: string
+          nullable: true
     JobAccepted:
       type: object
       required: [id, job, state]

@@ -131,6 +131,23 @@ impl MemoryCache {
         self.lock().lru.contains(&Key::Table(id.clone()))
     }
 
+    /// The first `n` tables held with an id after `after` (all when `None`), in id order,
+    /// without touching their recency.
+    pub fn tables_after(&self, after: Option<&TableId>, n: usize) -> Vec<Arc<CachedTable>> {
+        let mut kept = std::collections::BTreeMap::new();
+        for (_, entry) in self.lock().lru.iter() {
+            let Entry::Table(t) = entry else { continue };
+            if after.is_some_and(|a| &t.id <= a) {
+                continue;
+            }
+            kept.insert(t.id.clone(), t.clone());
+            if kept.len() > n {
+                kept.pop_last();
+            }
+        }
+        kept.into_values().collect()
+    }
+
     /// Keeps the table `entry`, evicting least recently used entries until it fits. Returns false
     /// (and keeps nothing) when the entry alone is heavier than the budget.
     pub fn insert(&self, entry: Arc<CachedTable>) -> bool {

@@ -289,6 +289,45 @@ impl Store {
         Ok(self.inner.list_with_delimiter(Some(dir)).await?.objects)
     }
 
+    /// The first `n` tables stored after `after` (all when `None`), in id order, each with the
+    /// length of its file. Listing walks every entry after `after` (object_store does not promise
+    /// an order, so the smallest ids are kept as it goes: memory stays within `n`); nothing is
+    /// read. Names under `luts/` that are not `<id>.glorylut` are skipped.
+    pub async fn ids_after(
+        &self,
+        after: Option<&TableId>,
+        n: usize,
+    ) -> Result<Vec<(TableId, u64)>, StoreError> {
+        use futures::TryStreamExt;
+        let mut stream = match after {
+            Some(a) => self.inner.list_with_offset(Some(&self.luts), &self.key(a)),
+            None => self.inner.list(Some(&self.luts)),
+        };
+        let depth = self.luts.parts().count() + 1;
+        let mut kept = std::collections::BTreeMap::new();
+        while let Some(meta) = stream.try_next().await? {
+            if meta.location.parts().count() != depth {
+                continue;
+            }
+            let Some(id) = meta
+                .location
+                .filename()
+                .and_then(|f| f.strip_suffix(".glorylut"))
+                .and_then(|h| TableId::parse(h).ok())
+            else {
+                continue;
+            };
+            if after.is_some_and(|a| &id <= a) {
+                continue;
+            }
+            kept.insert(id, meta.size);
+            if kept.len() > n {
+                kept.pop_last();
+            }
+        }
+        Ok(kept.into_iter().collect())
+    }
+
     /// Creates `key` holding `bytes` unless it exists: the store's atomic conditional create
     /// (`PutMode::Create`: `If-None-Match: *` on S3, a hard link on a local directory). `false`
     /// when it existed; of any number of racing creates, exactly one returns `true` on a store

@@ -6,13 +6,14 @@
 
 pub mod health;
 pub mod jobs;
+pub mod listing;
 pub mod luts;
 pub mod openapi;
 pub mod page;
 pub mod render;
 
 use axum::Router;
-use axum::routing::{MethodRouter, get, post};
+use axum::routing::{MethodRouter, get};
 
 use crate::AppState;
 use crate::problem::Problem;
@@ -20,7 +21,7 @@ use crate::problem::Problem;
 /// Every route: its path (axum and OpenAPI spell templates alike) and methods. `GET` routes
 /// also answer `HEAD`; only `/v1/luts/{id}` documents it.
 pub const ROUTES: &[(&str, &[&str])] = &[
-    ("/v1/luts", &["post"]),
+    ("/v1/luts", &["get", "post"]),
     ("/v1/luts/{id}", &["get", "head"]),
     ("/v1/jobs/{job}", &["get", "delete"]),
     ("/v1/render.png", &["get"]),
@@ -34,7 +35,7 @@ pub const ROUTES: &[(&str, &[&str])] = &[
 /// The handlers, in the order of [`ROUTES`].
 fn handlers() -> Vec<(&'static str, MethodRouter<AppState>)> {
     vec![
-        ("/v1/luts", post(luts::create)),
+        ("/v1/luts", get(listing::list).post(luts::create)),
         ("/v1/luts/{id}", get(luts::get)),
         ("/v1/jobs/{job}", get(jobs::get).delete(jobs::delete)),
         ("/v1/render.png", get(render::get)),

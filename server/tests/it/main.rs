@@ -9,6 +9,7 @@ mod http;
 mod http_extras;
 mod isolation;
 mod jobs;
+mod listing;
 mod memory;
 mod openapi;
 mod page_chromium;
