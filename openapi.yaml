@@ -970,7 +970,7 @@ components:
                 type: integer
                 minimum: 0
               stored:
-                description: Whether the store holds it (false: this replica's memory only).
+                description: 'Whether the store holds it (false: this replica''s memory only).'
                 type: boolean
         next:
           description: The URL of the next page, null on the last.

@@ -136,7 +136,7 @@ async fn read_key(state: &AppState, id: &TableId) -> Option<glory_format::TableK
 
 /// `limit` and `cursor` from the query string. Unknown, repeated or malformed parameters are 400,
 /// a `limit` out of range 422, each naming the parameter and what it takes.
-fn parse_query(raw: &str) -> Result<(usize, Option<TableId>), Problem> {
+fn parse_query(raw: &str) -> Result<(usize, Option<TableId>), Box<Problem>> {
     let bad = |status: StatusCode, name: &str, detail: String, allowed: &str| {
         let mut p = Problem::new(
             status,
@@ -150,7 +150,7 @@ fn parse_query(raw: &str) -> Result<(usize, Option<TableId>), Problem> {
             format!("/{name}")
         });
         p.allowed = Some(allowed.to_string());
-        p
+        Box::new(p)
     };
     let limit_range = format!("a whole number from 1 to {MAX_LIMIT}");
     let pairs: Vec<(String, String)> = serde_urlencoded::from_str(raw).map_err(|e| {
