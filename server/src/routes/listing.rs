@@ -9,15 +9,20 @@
 //! most `limit` tables, [`DECODE_CONCURRENCY`] at a time, and keeps none of them in memory (a
 //! listing does not evict the tables being served).
 
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
 use axum::Json;
 use axum::extract::{RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+
 use futures::StreamExt;
 use glory_format::{DecodeLimits, TableId, decode_with_limits};
 use serde_json::{Value, json};
 
 use crate::AppState;
+use crate::cache::CachedTable;
 use crate::problem::{Problem, kinds};
 
 /// Tables per page unless `limit` says otherwise.
@@ -53,31 +58,33 @@ pub async fn list(State(state): State<AppState>, RawQuery(raw): RawQuery) -> Res
             .into_response();
         }
     };
-    let mut ids: std::collections::BTreeMap<TableId, Option<u64>> = stored
+    // A table held in memory is listed from there (no read, no decode); the store's length is
+    // that of the same file.
+    let mut ids: BTreeMap<TableId, Held> = stored
         .into_iter()
-        .map(|(id, len)| (id, Some(len)))
+        .map(|(id, len)| (id, Held::Stored(len)))
         .collect();
-    for t in &held {
-        ids.entry(t.id.clone()).or_insert(None);
+    for t in held {
+        ids.insert(t.id.clone(), Held::Memory(t));
     }
     let more = ids.len() > limit;
-    let page: Vec<(TableId, Option<u64>)> = ids.into_iter().take(limit).collect();
+    let page: Vec<(TableId, Held)> = ids.into_iter().take(limit).collect();
     let next = match (more, page.last()) {
         (true, Some((last, _))) => Value::String(format!("/v1/luts?limit={limit}&cursor={last}")),
         _ => Value::Null,
     };
     let items: Vec<Value> = futures::stream::iter(page)
-        .map(|(id, stored_len)| {
+        .map(|(id, held)| {
             let state = state.clone();
-            let in_memory = held.iter().find(|t| t.id == id).cloned();
             async move {
-                if let Some(t) = in_memory {
-                    return Some(item(&id, &t.table.key, t.bytes.len() as u64, t.stored));
+                match held {
+                    Held::Memory(t) => {
+                        Some(item(&id, &t.table.key, t.bytes.len() as u64, t.stored))
+                    }
+                    Held::Stored(len) => read_key(&state, &id)
+                        .await
+                        .map(|key| item(&id, &key, len, true)),
                 }
-                let len = stored_len?;
-                read_key(&state, &id)
-                    .await
-                    .map(|key| item(&id, &key, len, true))
             }
         })
         .buffered(DECODE_CONCURRENCY)
@@ -92,6 +99,13 @@ pub async fn list(State(state): State<AppState>, RawQuery(raw): RawQuery) -> Res
     resp.headers_mut()
         .insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
     resp
+}
+
+/// Where a listed table is found.
+enum Held {
+    Memory(Arc<CachedTable>),
+    /// In the store only, with its file's length.
+    Stored(u64),
 }
 
 fn item(id: &TableId, key: &glory_format::TableKey, len: u64, stored: bool) -> Value {
