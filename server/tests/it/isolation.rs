@@ -61,11 +61,13 @@ async fn a_heavy_job_leaves_pictures_and_small_tables_prompt() {
             "/v1/render.png?width=32&height=24&fov_deg=20&sun_elevation_deg={sun}"
         ))
     };
-    // A picture whose table is then cached.
+    // A picture whose tables (the ring slice, the whole sphere) are then cached.
     assert_eq!(
         s.client.get(picture(10)).send().await.unwrap().status(),
         200
     );
+    let computed = s.metric("glory_tables_computed_total").await;
+    assert!(computed >= 1.0, "{computed}");
 
     // The heavy job takes the only general worker and holds its whole pool.
     assert_eq!(s.post(&large_body(), None).await.status(), 202);
@@ -82,7 +84,11 @@ async fn a_heavy_job_leaves_pictures_and_small_tables_prompt() {
     assert_eq!(r.status(), 200, "{:?}", r.text().await);
     // The heavy job was running all along.
     assert_eq!(s.metric("glory_compute_running").await, 1.0);
-    assert_eq!(s.metric("glory_tables_computed_total").await, 2.0);
+    // The picture's tables and the small one; the heavy one is still computing.
+    assert_eq!(
+        s.metric("glory_tables_computed_total").await,
+        computed + 1.0
+    );
     s.stop().await; // waits for the heavy job
 }
 
