@@ -402,6 +402,23 @@ pub fn pareto<F: Fn(&SpeedRow) -> f64>(rows: &[SpeedRow], error: F) -> Vec<usize
     front
 }
 
+/// The edges in log₁₀ x of heat-map cell `i` on the grid `xs`: halfway to its neighbours, and
+/// `end` beyond the first and the last cell.
+pub(crate) fn log_cell_edges(xs: &[f64], i: usize, end: f64) -> (f64, f64) {
+    let c = xs[i].log10();
+    let left = if i == 0 {
+        c - end
+    } else {
+        0.5 * (c + xs[i - 1].log10())
+    };
+    let right = if i + 1 == xs.len() {
+        c + end
+    } else {
+        0.5 * (c + xs[i + 1].log10())
+    };
+    (left, right)
+}
+
 /// The label of a chart's row axis at `v`: the row's value where `v` is a row's index, else none
 /// (a heat map's rows are drawn at the integers).
 pub(crate) fn row_label<T: std::fmt::Display>(rows: &[T], v: f64) -> String {
@@ -703,21 +720,7 @@ fn plot_stability(
                 .y_desc("Re m")
                 .draw()
                 .map_err(plot_err)?;
-            // Each cell spans halfway to its neighbours in log x.
-            let edge = |i: usize| -> (f64, f64) {
-                let c = lx(xs[i]);
-                let left = if i == 0 {
-                    c - 0.15
-                } else {
-                    0.5 * (c + lx(xs[i - 1]))
-                };
-                let right = if i + 1 == xs.len() {
-                    c + 0.15
-                } else {
-                    0.5 * (c + lx(xs[i + 1]))
-                };
-                (left, right)
-            };
+            let edge = |i: usize| log_cell_edges(xs, i, 0.15);
             for r in rows.iter().filter(|r| r.method == m.name() && r.m_im == im) {
                 let ri = res.iter().position(|&v| v == r.m_re).unwrap_or(0) as f64;
                 let xi = xs.iter().position(|&v| v == r.x).unwrap_or(0);

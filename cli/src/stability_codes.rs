@@ -426,20 +426,7 @@ fn plot(path: &Path, cells: &[OracleCell], rows: &[CodeRow]) -> Result<(), Strin
     let panels = body.split_evenly((CODES.len(), ims.len()));
     let lx = |x: f64| x.log10();
     let (xl0, xl1) = (lx(xs[0]) - 0.2, lx(xs[xs.len() - 1]) + 0.2);
-    let edge = |i: usize| -> (f64, f64) {
-        let c = lx(xs[i]);
-        let left = if i == 0 {
-            c - 0.17
-        } else {
-            0.5 * (c + lx(xs[i - 1]))
-        };
-        let right = if i + 1 == xs.len() {
-            c + 0.17
-        } else {
-            0.5 * (c + lx(xs[i + 1]))
-        };
-        (left, right)
-    };
+    let edge = |i: usize| crate::chart::log_cell_edges(&xs, i, 0.17);
     for (ci, code) in CODES.iter().enumerate() {
         for (ii, &im) in ims.iter().enumerate() {
             let area = &panels[ci * ims.len() + ii];
