@@ -96,12 +96,30 @@ paths:
         `urn:glory:problem:rate-limited` with `estimate`, `limit` and `unit: seconds`. A table
         whose estimated peak memory is over the server's compute memory budget is 422
         (`unit: bytes`). An `Accept` that names neither representation (nor a wildcard) is 406.
+
+        **A table family** (`LutFamilyRequest`: `family` instead of `distribution`, as
+        `glory lut build --family-reff-um` takes it): gamma droplets over an r_eff range, one grid
+        per v_eff, bisected until linear interpolation between neighbours is within
+        `interpolation_tolerance`. It is one content-addressed object: its 200 body is its
+        manifest (`FamilyManifest`, the command line's `family.json`), and `GET /v1/luts/{id}` of
+        its id answers the same. Its members are the tables the single requests
+        `gamma:reff_um=R,veff=V` with the same other fields make: a member held already is not
+        computed again, and a single request for a member later finds it. Its cost is checked
+        before any work: every planned member (both ends and the first midpoint of each v_eff)
+        against the per-table limit (422), and the family as one request against the admission
+        policy above, charged its most (65 members a v_eff at the largest planned member's
+        estimate; what its members did not cost is given back once it is built). A family whose
+        most is within the inline limit answers 200; a longer one 202 with its job,
+        `/v1/jobs/{id}`, the family's id. The manifest's only representation is JSON: an `Accept`
+        without `application/json` (or a wildcard over it) is 406.
       requestBody:
         required: true
         content:
           application/json:
             schema:
-              $ref: '#/components/schemas/LutRequest'
+              oneOf:
+                - $ref: '#/components/schemas/LutRequest'
+                - $ref: '#/components/schemas/LutFamilyRequest'
             example:
               distribution: gamma:reff_um=10,veff=0.1
               wavelengths_nm: 380:780:41
@@ -131,7 +149,9 @@ paths:
                 format: binary
             application/json:
               schema:
-                $ref: '#/components/schemas/LutView'
+                oneOf:
+                  - $ref: '#/components/schemas/LutView'
+                  - $ref: '#/components/schemas/FamilyManifest'
         '202':
           description: The table is being computed; poll the job.
           headers:
@@ -170,9 +190,11 @@ paths:
       - $ref: '#/components/parameters/TableId'
     get:
       operationId: getLut
-      summary: A stored table.
+      summary: A stored table, or a table family's manifest.
       description: |
         The table file by default, the inspect view when `Accept` prefers `application/json`.
+        The id of a table family (`POST /v1/luts` with `family`) gives its manifest
+        (`FamilyManifest`, `application/json` only, `ETag` `"<id>.json"`) once it is built.
         Tables never change: `ETag` is the id and the response may be cached for a year.
         `If-None-Match` answers 304 only for a table that is held and verified: a stored entry
         that fails its checks is removed, and the answer is 404. The file honours one byte range
@@ -218,7 +240,9 @@ paths:
                 format: binary
             application/json:
               schema:
-                $ref: '#/components/schemas/LutView'
+                oneOf:
+                  - $ref: '#/components/schemas/LutView'
+                  - $ref: '#/components/schemas/FamilyManifest'
         '206':
           description: One byte range of the table file.
           headers:
@@ -288,7 +312,7 @@ paths:
           type: string
     get:
       operationId: getJob
-      summary: The state of a computation started by POST /v1/luts or a picture.
+      summary: The state of a computation started by POST /v1/luts (a table or a table family) or a picture.
       description: |
         Every replica on the same store answers for every job, while it runs (from the job's
         record in the store, which the computing replica renews) and after (`done` once the
@@ -888,6 +912,106 @@ components:
         precision:
           type: string
           enum: [f32, f64]
+    LutFamilyRequest:
+      description: |
+        A table family: the fields of a table request without `distribution`, and `family`.
+        Every member is the table request `gamma:reff_um=R,veff=V` with these other fields.
+        Each key at most once.
+      type: object
+      additionalProperties: false
+      required: [family, wavelengths_nm, angles_deg]
+      properties:
+        family:
+          $ref: '#/components/schemas/LutFamily'
+        wavelengths_nm:
+          $ref: '#/components/schemas/Grid'
+        angles_deg:
+          $ref: '#/components/schemas/Grid'
+        index:
+          $ref: '#/components/schemas/Index'
+        temperature_c:
+          type: number
+        medium_index:
+          type: number
+        tolerance:
+          type: number
+        precision:
+          type: string
+          enum: [f32, f64]
+    LutFamily:
+      description: |
+        The grid of a family, as the command line's `--family-reff-um`, `--family-veff` and
+        `--interpolation-tolerance` give it. A value out of range is a 422 whose `pointer` names
+        it (`/family/reff_um`, `/family/veff/1`, `/family/interpolation_tolerance`) and whose
+        `allowed` gives the range.
+      type: object
+      additionalProperties: false
+      required: [reff_um]
+      properties:
+        reff_um:
+          description: 'The r_eff range, µm: `[MIN, MAX]` or `"MIN:MAX"`, within 0.5 to 100, MAX above MIN.'
+          oneOf:
+            - type: string
+            - type: array
+              minItems: 2
+              maxItems: 2
+              items:
+                type: number
+        veff:
+          description: The v_eff of each grid (1 to 8; `0.1` by default), a list, a number or `"A,B"`.
+          oneOf:
+            - type: string
+            - type: number
+            - type: array
+              minItems: 1
+              maxItems: 8
+              items:
+                type: number
+        interpolation_tolerance:
+          description: |
+            The largest relative error of linear interpolation in r_eff between neighbouring
+            members, on the efficiency, the albedo, g and P11 at every wavelength and angle
+            (1e-4 to 0.5; 0.01 by default).
+          type: number
+    FamilyManifest:
+      description: A table family (`glory-family/1`): its grids and its members' table ids.
+      type: object
+      required: [format, id, interpolation_tolerance, reff_range_um, rows]
+      properties:
+        format:
+          type: string
+          enum: [glory-family/1]
+        id:
+          description: The family's id (64 hex digits), the hash of its canonical request.
+          type: string
+        interpolation_tolerance:
+          type: number
+        reff_range_um:
+          type: array
+          items:
+            type: number
+        rows:
+          description: One grid per v_eff.
+          type: array
+          items:
+            type: object
+            required: [veff, reff_um, member_ids, worst_accepted_error]
+            properties:
+              veff:
+                type: number
+              reff_um:
+                description: The members' r_eff, increasing.
+                type: array
+                items:
+                  type: number
+              member_ids:
+                description: The members' table ids (`GET /v1/luts/{id}`), in the order of `reff_um`.
+                type: array
+                items:
+                  type: string
+              worst_accepted_error:
+                description: The largest interpolation error measured at an accepted interval's midpoint.
+                type: number
     LutView:
       type: object
       required: [id, key, wavelengths_nm, angles_deg, cext_um2, csca_um2, ssa, g, p11, tolerance, error_estimate]

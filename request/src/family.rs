@@ -22,6 +22,7 @@
 
 use glory_format::{Table, TableId};
 use serde::Serialize;
+use serde_json::Value;
 use sha2::{Digest, Sha256};
 
 use crate::field_error::FieldError;
@@ -96,6 +97,20 @@ pub fn member_spec(f: &FamilySpec, reff: f64, veff: f64) -> TableSpec {
 
 /// Check a family request before any Mie work, and key it.
 pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
+    prepare_family_with(f, &mut |s| {
+        let p = prepare(s)?;
+        Ok((p.key.canonical_bytes(), p.estimate.core_seconds))
+    })
+}
+
+/// [`prepare_family`] with the members checked and keyed by `member`: for a member request, its
+/// key's canonical bytes and its estimated cost (in whatever unit `member` counts; the plan's
+/// estimate is then in that unit). The service keys members through its table source, so that a
+/// family's members are the tables its single requests make.
+pub fn prepare_family_with(
+    f: &FamilySpec,
+    member: &mut dyn FnMut(&TableSpec) -> Result<(Vec<u8>, f64), FieldError>,
+) -> Result<FamilyPlan, FieldError> {
     let (lo, hi) = f.reff_um;
     let range = format!("{} to {} µm", REFF_RANGE_UM.0, REFF_RANGE_UM.1);
     let inside = lo.is_finite()
@@ -113,10 +128,10 @@ pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
         .allowed(range));
     }
     if f.veff.is_empty() || f.veff.len() > 8 {
-        return Err(FieldError::new(
-            "/family/veff",
-            "give 1 to 8 values of v_eff",
-        ));
+        return Err(
+            FieldError::new("/family/veff", "give 1 to 8 values of v_eff")
+                .allowed("1 to 8 numbers"),
+        );
     }
     let t = f.interpolation_tolerance;
     if !(t.is_finite() && (1e-4..=0.5).contains(&t)) {
@@ -131,7 +146,7 @@ pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
     for (i, &v) in f.veff.iter().enumerate() {
         let plans = [lo, round4((lo * hi).sqrt()), hi]
             .iter()
-            .map(|&r| prepare(&member_spec(f, r, v)))
+            .map(|&r| member(&member_spec(f, r, v)))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| {
                 if e.pointer.starts_with("/distribution") {
@@ -140,13 +155,9 @@ pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
                     e
                 }
             })?;
-        least += plans.iter().map(|p| p.estimate.core_seconds).sum::<f64>();
-        most += MAX_MEMBERS as f64
-            * plans
-                .iter()
-                .map(|p| p.estimate.core_seconds)
-                .fold(0.0, f64::max);
-        keys.push(plans[0].key.canonical_bytes());
+        least += plans.iter().map(|p| p.1).sum::<f64>();
+        most += MAX_MEMBERS as f64 * plans.iter().map(|p| p.1).fold(0.0, f64::max);
+        keys.push(plans[0].0.clone());
     }
     let mut h = Sha256::new();
     h.update(b"glory-family/1\0");
@@ -161,6 +172,115 @@ pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
         id,
         estimate_core_seconds: (least, most),
     })
+}
+
+/// The fields of a request body's `family` object (openapi.yaml's `LutFamily`).
+pub const FAMILY_FIELDS: [&str; 3] = ["reff_um", "veff", "interpolation_tolerance"];
+
+/// The v_eff of a family that names none, as on the command line.
+pub const DEFAULT_VEFF: f64 = 0.1;
+/// The interpolation tolerance of a family that names none, as on the command line.
+pub const DEFAULT_INTERPOLATION_TOLERANCE: f64 = 1e-2;
+
+/// Whether a request body asks for a family (it has a `family` member).
+pub fn is_family_body(body: &Value) -> bool {
+    body.as_object().is_some_and(|o| o.contains_key("family"))
+}
+
+impl FamilySpec {
+    /// A JSON body as a family request: the fields of a table request without `distribution`,
+    /// and `family`: `{"reff_um": [MIN, MAX] or "MIN:MAX", "veff": [A, …], a number or "A,B",
+    /// "interpolation_tolerance": T}` (the command line's `--family-reff-um`, `--family-veff`,
+    /// `--interpolation-tolerance`, with the same defaults). Errors name the field.
+    pub fn from_body(body: &Value) -> Result<FamilySpec, FieldError> {
+        let obj = body
+            .as_object()
+            .ok_or_else(|| FieldError::new("", "the body must be a JSON object"))?;
+        if obj.contains_key("distribution") {
+            return Err(FieldError::new(
+                "/distribution",
+                "a family request gives no distribution: its members are gamma distributions over `family`",
+            )
+            .allowed("either `distribution` (one table) or `family`"));
+        }
+        let fam = match obj.get("family") {
+            Some(Value::Object(m)) => m,
+            _ => {
+                return Err(FieldError::new("/family", "must be an object").allowed(FAMILY_ALLOWED));
+            }
+        };
+        if let Some(k) = fam.keys().find(|k| !FAMILY_FIELDS.contains(&k.as_str())) {
+            return Err(FieldError::new(format!("/family/{k}"), "unknown field")
+                .allowed(FAMILY_FIELDS.join(", ")));
+        }
+        let reff = numbers(fam.get("reff_um"), "/family/reff_um", ':')?
+            .ok_or_else(|| FieldError::new("/family/reff_um", "missing").allowed(FAMILY_ALLOWED))?;
+        let [lo, hi] = reff[..] else {
+            return Err(FieldError::new(
+                "/family/reff_um",
+                format!("give two numbers, MIN and MAX; got {}", reff.len()),
+            )
+            .allowed(format!(
+                "[MIN, MAX] or \"MIN:MAX\", µm, within {} to {}",
+                REFF_RANGE_UM.0, REFF_RANGE_UM.1
+            )));
+        };
+        let veff = numbers(fam.get("veff"), "/family/veff", ',')?.unwrap_or(vec![DEFAULT_VEFF]);
+        let interpolation_tolerance = match fam.get("interpolation_tolerance") {
+            None | Some(Value::Null) => DEFAULT_INTERPOLATION_TOLERANCE,
+            Some(v) => v.as_f64().ok_or_else(|| {
+                FieldError::new("/family/interpolation_tolerance", "must be a number")
+                    .allowed("1e-4 to 0.5")
+            })?,
+        };
+        // The members' fields are a table request's, each member's distribution its own.
+        let mut rest = obj.clone();
+        rest.remove("family");
+        rest.insert("distribution".into(), Value::String(String::new()));
+        let member = TableSpec::from_body(&Value::Object(rest))?;
+        Ok(FamilySpec {
+            reff_um: (lo, hi),
+            veff,
+            interpolation_tolerance,
+            member,
+        })
+    }
+}
+
+const FAMILY_ALLOWED: &str =
+    "{\"reff_um\": [MIN, MAX], \"veff\": [A, …], \"interpolation_tolerance\": T}";
+
+/// A list of numbers: a JSON array of numbers, one number, or a string of numbers split at `sep`.
+fn numbers(v: Option<&Value>, pointer: &str, sep: char) -> Result<Option<Vec<f64>>, FieldError> {
+    let allowed = format!("a list of numbers, or a string \"A{sep}B\"");
+    let bad = |m: String| FieldError::new(pointer, m).allowed(allowed.clone());
+    match v {
+        None | Some(Value::Null) => Ok(None),
+        Some(Value::Number(n)) => Ok(Some(vec![n.as_f64().unwrap_or(f64::NAN)])),
+        Some(Value::Array(a)) => a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                x.as_f64().ok_or_else(|| {
+                    FieldError::new(format!("{pointer}/{i}"), "must be a number")
+                        .allowed(allowed.clone())
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some),
+        Some(Value::String(s)) => s
+            .split(sep)
+            .map(|x| {
+                x.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(format!("{x:?} is not a number")))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some),
+        Some(_) => Err(bad("must be a list of numbers or a string".into())),
+    }
 }
 
 fn hex(b: &[u8]) -> String {

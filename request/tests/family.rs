@@ -94,3 +94,58 @@ fn family_refusals_name_the_field() {
     f.member.tolerance = Some(5.0);
     assert_eq!(prepare_family(&f).unwrap_err().pointer, "/tolerance");
 }
+
+#[test]
+fn a_family_body_is_the_command_line_family() {
+    let body = |family: serde_json::Value| {
+        serde_json::json!({
+            "family": family,
+            "wavelengths_nm": "500,600",
+            "angles_deg": "170:180:21",
+            "tolerance": 1e-3,
+        })
+    };
+    let want = prepare_family(&spec(0.05)).unwrap().id;
+    for family in [
+        serde_json::json!({"reff_um": [4, 8], "veff": [0.1], "interpolation_tolerance": 0.05}),
+        serde_json::json!({"reff_um": "4:8", "veff": "0.1", "interpolation_tolerance": 0.05}),
+        serde_json::json!({"reff_um": [4, 8], "interpolation_tolerance": 0.05}),
+    ] {
+        let f = FamilySpec::from_body(&body(family.clone())).unwrap();
+        assert_eq!(prepare_family(&f).unwrap().id, want, "{family}");
+    }
+    let pointer = |b: serde_json::Value| {
+        FamilySpec::from_body(&b)
+            .and_then(|f| prepare_family(&f))
+            .unwrap_err()
+            .pointer
+    };
+    assert_eq!(
+        pointer(body(serde_json::json!({"reff_um": [4]}))),
+        "/family/reff_um"
+    );
+    assert_eq!(
+        pointer(body(serde_json::json!({"reff_um": [4, "x"]}))),
+        "/family/reff_um/1"
+    );
+    assert_eq!(
+        pointer(body(serde_json::json!({"reff_um": [4, 8], "vef": 0.1}))),
+        "/family/vef"
+    );
+    assert_eq!(
+        pointer(body(serde_json::json!({"reff_um": [0.1, 8]}))),
+        "/family/reff_um"
+    );
+    assert_eq!(
+        pointer(body(
+            serde_json::json!({"reff_um": [4, 8], "veff": [0.1, 9]})
+        )),
+        "/family/veff/1"
+    );
+    let mut b = body(serde_json::json!({"reff_um": [4, 8]}));
+    b["distribution"] = "gamma:reff_um=10,veff=0.1".into();
+    assert_eq!(pointer(b), "/distribution");
+    let mut b = body(serde_json::json!({"reff_um": [4, 8]}));
+    b["tolerance"] = 3.0.into();
+    assert_eq!(pointer(b), "/tolerance");
+}

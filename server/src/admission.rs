@@ -172,16 +172,35 @@ impl Admission {
         prepared: &CostedKey,
         peak_bytes: f64,
     ) -> Result<Charge, Problem> {
-        let seconds = finite_nonneg(prepared.estimated_seconds);
+        self.admit_cost(
+            config,
+            caller,
+            &format!("the table {}", prepared.id),
+            prepared.estimated_seconds,
+            peak_bytes,
+        )
+    }
+
+    /// [`Admission::admit`] for `what` (e.g. "the family <id>", in messages), estimated at
+    /// `seconds` with a peak of `peak_bytes`: a table family is admitted as one request.
+    #[allow(clippy::result_large_err)] // the problem is the answer; it is built once.
+    pub fn admit_cost(
+        &self,
+        config: &Config,
+        caller: &Caller,
+        what: &str,
+        seconds: f64,
+        peak_bytes: f64,
+    ) -> Result<Charge, Problem> {
+        let seconds = finite_nonneg(seconds);
         if !caller.authorised {
             match config.anonymous_mode() {
                 AnonymousMode::Compute => {}
                 AnonymousMode::Preview if seconds <= config.preview_seconds => {}
                 AnonymousMode::Preview => {
                     return Err(needs_token(format!(
-                        "the table {} is not cached and is estimated at {} s; without a bearer \
+                        "{what} is not cached and is estimated at {} s; without a bearer \
                          token this server computes only tables estimated at most {} s",
-                        prepared.id,
                         glory_request::short(seconds),
                         glory_request::short(config.preview_seconds)
                     ))
@@ -189,9 +208,8 @@ impl Admission {
                 }
                 AnonymousMode::Cached => {
                     return Err(needs_token(format!(
-                        "the table {} is not cached; without a bearer token this server serves \
-                         cached tables and pictures only",
-                        prepared.id
+                        "{what} is not cached; without a bearer token this server serves \
+                         cached tables and pictures only"
                     )));
                 }
             }
@@ -245,9 +263,8 @@ impl Admission {
                 "This client has spent its compute budget for now",
             )
             .detail(format!(
-                "the table {} is estimated at {} s of computation; this client may start {} s \
+                "{what} is estimated at {} s of computation; this client may start {} s \
                  per {} s and has {} s left; retry after {} s",
-                prepared.id,
                 glory_request::short(seconds),
                 glory_request::short(capacity),
                 glory_request::short(window),
@@ -269,6 +286,15 @@ impl Admission {
     pub fn refund(&self, charge: Charge) {
         if let Some(b) = self.lock().get_mut(&charge.key) {
             b.level += charge.seconds;
+        }
+    }
+
+    /// Gives back what `charge` took but `spent` did not use (a family charged its most, which
+    /// built fewer members).
+    pub fn refund_unspent(&self, charge: &Charge, spent: f64) {
+        let back = (charge.seconds - finite_nonneg(spent)).max(0.0);
+        if let Some(b) = self.lock().get_mut(&charge.key) {
+            b.level += back;
         }
     }
 

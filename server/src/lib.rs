@@ -19,7 +19,8 @@
 //! header-read timeout, the head limits), [`auth`] (the optional bearer token),
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`] (computations and their jobs),
 //! [`claims`] (which replica computes a table, and the job records in the store), [`chunks`]
-//! (big tables split into wavelength chunks over the replicas), [`metrics`], [`routes`] (one file
+//! (big tables split into wavelength chunks over the replicas), [`families`] (table families:
+//! one request, members shared with single tables), [`metrics`], [`routes`] (one file
 //! per group of routes), [`source`] (the trait the builder implements).
 
 pub mod admission;
@@ -29,6 +30,7 @@ pub mod chunks;
 pub mod claims;
 pub mod config;
 pub mod conn;
+pub mod families;
 pub mod jobs;
 pub mod lut_source;
 pub mod metrics;
@@ -68,6 +70,8 @@ struct Inner {
     metrics: Arc<Metrics>,
     admission: admission::Admission,
     pools: pools::Pools,
+    /// Table families being built, and the latest built (`families.rs`).
+    families: families::Families,
     /// Pictures rendered at once (`GET /v1/render.png`): `--workers`.
     render_permits: Arc<tokio::sync::Semaphore>,
     shutting_down: AtomicBool,
@@ -97,6 +101,7 @@ impl AppState {
             metrics: Arc::new(Metrics::new()),
             admission: admission::Admission::new(),
             pools: pools::Pools::new(&config),
+            families: families::Families::default(),
             render_permits: Arc::new(tokio::sync::Semaphore::new(config.workers.max(1))),
             shutting_down: AtomicBool::new(false),
             config,
@@ -126,6 +131,9 @@ impl AppState {
     }
     pub fn pools(&self) -> &pools::Pools {
         &self.0.pools
+    }
+    pub fn families(&self) -> &families::Families {
+        &self.0.families
     }
 
     /// The permits of the picture renderer (one per picture rendering now).

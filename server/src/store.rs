@@ -279,6 +279,12 @@ impl Store {
         self.sibling("jobs").child(id.as_str())
     }
 
+    /// `<prefix>/families/<id>.json`: a table family's manifest (`families.rs`), beside the
+    /// tables, so that a listing of `luts/` holds tables only.
+    pub fn family_key(&self, id: &TableId) -> Path {
+        self.sibling("families").child(format!("{id}.json"))
+    }
+
     /// `<prefix>/chunkplans`: the plans of tables split into wavelength chunks (`chunks.rs`).
     pub fn chunk_plans(&self) -> Path {
         self.sibling("chunkplans")

@@ -78,3 +78,20 @@ fn texture_round_trips_and_white_stays_white() {
     .unwrap_err();
     assert!(e.0.contains("outside"), "{e}");
 }
+
+/// The same texture gives the same OpenEXR bytes every time: its named attributes are written in
+/// name order (the exr crate keeps them in a hash map whose order changes with each map's
+/// random seed) and its blocks in their own order.
+#[test]
+fn texture_bytes_are_the_same_every_time() {
+    let a = table(10.0, "400:700:7", "150:180:301", 1e-2);
+    let b = table(5.0, "400:700:7", "150:180:301", 1e-2);
+    let tex = texture::atlas(&[&a, &b], &Options::default()).unwrap();
+    let first = texture::to_exr(&tex).unwrap();
+    for _ in 0..8 {
+        assert!(
+            texture::to_exr(&tex).unwrap() == first,
+            "a second write gave other bytes"
+        );
+    }
+}

@@ -101,3 +101,33 @@ fn linear_openexr_reads_back_exactly_with_srgb_chromaticities() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The same image gives the same OpenEXR bytes every time: its blocks are compressed in
+/// parallel, and are written in their own order, not the order they finish. 12 tiles.
+#[test]
+fn openexr_bytes_are_the_same_every_time() {
+    let (width, height) = (256, 192);
+    let pixels = (0..width * height)
+        .map(|i| {
+            let (x, y) = ((i % width) as f32, (i / width) as f32);
+            [
+                (x * 0.37).sin().abs() * 3.0,
+                (y * 0.11).cos().abs(),
+                x * y * 1e-4,
+            ]
+        })
+        .collect();
+    let img = Image {
+        width,
+        height,
+        pixels,
+        exposure_scale: 1.0,
+    };
+    let first = glory_render::exr::exr_bytes(&img).unwrap();
+    for _ in 0..8 {
+        assert!(
+            glory_render::exr::exr_bytes(&img).unwrap() == first,
+            "a second write gave other bytes"
+        );
+    }
+}

@@ -1,4 +1,5 @@
-//! `GET /v1/jobs/{job}` (how a computation is going) and `DELETE /v1/jobs/{job}` (cancel it).
+//! `GET /v1/jobs/{job}` (how a computation is going) and `DELETE /v1/jobs/{job}` (cancel it);
+//! a table family's build is a job too, its id the family's (`families.rs`).
 //!
 //! The job id is the table id, and every replica on the store answers for every job: from its own
 //! flight when it computes or follows the table, else from the job's record in the store
@@ -49,6 +50,10 @@ pub async fn get(State(state): State<AppState>, path: JobPath) -> Response {
     let Ok(id) = TableId::parse(&raw) else {
         return not_found(&raw);
     };
+    if let Some(job) = state.families().get(&id) {
+        job.touch();
+        return Json(view_json(&job.view())).into_response();
+    }
     if let Some(job) = state.jobs().get(id.as_str()) {
         job.touch();
         // A followed job's view is as old as the last read of its record: the table may be
@@ -71,7 +76,12 @@ pub async fn get(State(state): State<AppState>, path: JobPath) -> Response {
     }
     let record = match claims::latest(state.store(), &id).await {
         Ok(Some(r)) => r,
-        Ok(None) => return not_found(id.as_str()),
+        Ok(None) => {
+            return match crate::families::job_view(&state, &id).await {
+                Some(v) => Json(view_json(&v)).into_response(),
+                None => not_found(id.as_str()),
+            };
+        }
         Err(e) => return store_unavailable(&id, e),
     };
     if !record.is_final()
@@ -107,6 +117,13 @@ pub async fn delete(State(state): State<AppState>, path: JobPath) -> Response {
         .instance(instance.clone())
         .into_response()
     };
+    if let Some(job) = state.families().get(&id) {
+        if job.finished() {
+            return finished(&job.view());
+        }
+        job.request_cancel("cancelled by a DELETE request");
+        return accepted(&job.view());
+    }
     if let Some(flight) = state.jobs().in_flight(&id) {
         flight.job.request_cancel("cancelled by a DELETE request");
         return accepted(&flight.job.view());
@@ -125,7 +142,10 @@ pub async fn delete(State(state): State<AppState>, path: JobPath) -> Response {
             Ok(()) => accepted(&JobView::of_record(&r, &id)),
             Err(e) => store_unavailable(&id, e),
         },
-        Ok(None) => not_found(id.as_str()),
+        Ok(None) => match crate::families::job_view(&state, &id).await {
+            Some(v) => finished(&v),
+            None => not_found(id.as_str()),
+        },
         Err(e) => store_unavailable(&id, e),
     }
 }

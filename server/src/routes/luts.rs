@@ -1,4 +1,5 @@
-//! `POST /v1/luts` (get or compute a table) and `GET|HEAD /v1/luts/{id}` (a stored table).
+//! `POST /v1/luts` (get or compute a table, or a table family: `families.rs`) and
+//! `GET|HEAD /v1/luts/{id}` (a stored table, or a family's manifest).
 //!
 //! Both negotiate the representation: the table file (`application/vnd.glory.lut`) unless
 //! `Accept` prefers `application/json`, which gives the inspect view. Tables are immutable, so
@@ -67,13 +68,16 @@ pub async fn create(
             return Problem::field(&e).instance("/v1/luts").into_response();
         }
     };
+    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
+    if glory_request::family::is_family_body(&value) {
+        return crate::families::create(&state, &caller, &headers, &value).await;
+    }
     let prepared = match glory_request::TableSpec::from_body(&value)
         .and_then(|spec| state.source().prepare(&spec))
     {
         Ok(p) => p,
         Err(e) => return Problem::field(&e).instance("/v1/luts").into_response(),
     };
-    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
     match obtain(&state, &caller, prepared, "/v1/luts").await {
         TableState::Ready(entry) => table_response(&entry, json_view, StatusCode::OK, false),
         TableState::Computing(flight) => await_or_accept(&state, flight, json_view).await,
@@ -102,6 +106,25 @@ pub(crate) async fn obtain(
     prepared: CostedKey,
     instance: &str,
 ) -> TableState {
+    obtain_as(state, Some(caller), prepared, instance).await
+}
+
+/// [`obtain`] for a member of a table family, whose cost the family's admission paid: the
+/// same tiers, the same cost check and the same shared computation, no second charge.
+pub(crate) async fn obtain_prepaid(
+    state: &AppState,
+    prepared: CostedKey,
+    instance: &str,
+) -> TableState {
+    obtain_as(state, None, prepared, instance).await
+}
+
+async fn obtain_as(
+    state: &AppState,
+    caller: Option<&Caller>,
+    prepared: CostedKey,
+    instance: &str,
+) -> TableState {
     let id = prepared.id.clone();
     if let Some(entry) = state.cache().get(&id) {
         state.metrics().hit("memory");
@@ -123,10 +146,14 @@ pub(crate) async fn obtain(
         return TableState::Refused(p.instance(instance));
     }
     let peak = state.source().peak_bytes(&prepared);
-    let charge = match state
-        .admission()
-        .admit(state.config(), caller, &prepared, peak)
-    {
+    let admitted = match caller {
+        Some(caller) => state
+            .admission()
+            .admit(state.config(), caller, &prepared, peak)
+            .map(Some),
+        None => Ok(None),
+    };
+    let charge = match admitted {
         Ok(c) => c,
         Err(p) => {
             state.metrics().refuse(match p.status {
@@ -139,7 +166,9 @@ pub(crate) async fn obtain(
     };
     match state.jobs().join_or_start(state, prepared) {
         Ok(Ok(flight)) => {
-            if !flight.started_here {
+            if !flight.started_here
+                && let Some(charge) = charge
+            {
                 state.admission().refund(charge);
             }
             // Claimed (or found claimed) in the store first: any replica answers for its job.
@@ -147,11 +176,15 @@ pub(crate) async fn obtain(
             TableState::Computing(flight)
         }
         Ok(Err(entry)) => {
-            state.admission().refund(charge);
+            if let Some(charge) = charge {
+                state.admission().refund(charge);
+            }
             TableState::Ready(entry)
         }
         Err(full) => {
-            state.admission().refund(charge);
+            if let Some(charge) = charge {
+                state.admission().refund(charge);
+            }
             state.metrics().refuse("pool_full");
             TableState::Refused(
                 Problem::new(
@@ -170,7 +203,7 @@ pub(crate) async fn obtain(
     }
 }
 
-fn over_budget(state: &AppState, p: &CostedKey) -> Option<Problem> {
+pub(crate) fn over_budget(state: &AppState, p: &CostedKey) -> Option<Problem> {
     let c = state.config();
     let refuse = |estimate: f64, limit: f64, unit: &str| {
         let mut pr = Problem::new(
@@ -304,9 +337,14 @@ pub async fn get(
             range_response(&entry, &headers, &etag)
         }
         Ok(Some(entry)) => table_response(&entry, json_view, StatusCode::OK, true),
-        Ok(None) => Problem::not_found(format!("no table {id} is stored"))
-            .instance(format!("/v1/luts/{id}"))
-            .into_response(),
+        Ok(None) => {
+            if let Some(resp) = crate::families::get(&state, &id, &headers).await {
+                return resp;
+            }
+            Problem::not_found(format!("no table or table family {id} is stored"))
+                .instance(format!("/v1/luts/{id}"))
+                .into_response()
+        }
         Err(e) => store_unavailable(e).into_response(),
     }
 }

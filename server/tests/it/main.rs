@@ -5,6 +5,7 @@ mod admission;
 mod connections;
 mod deploy_auth;
 mod deploy_local;
+mod family;
 mod http;
 mod http_extras;
 mod isolation;
