@@ -974,7 +974,7 @@ components:
             (1e-4 to 0.5; 0.01 by default).
           type: number
     FamilyManifest:
-      description: A table family (`glory-family/1`): its grids and its members' table ids.
+      description: 'A table family (`glory-family/1`), its grids and its members'' table ids.'
       type: object
       required: [format, id, interpolation_tolerance, reff_range_um, rows]
       properties:
