@@ -176,7 +176,13 @@ pub fn to_exr(tex: &Texture) -> Result<Vec<u8>, ExportError> {
             f16::from_f32(p[2]),
         )
     });
-    let mut image = Image::from_channels((tex.width, tex.height), channels);
+    // Tiles in increasing order (not as their parallel compression finishes): the same texture,
+    // the same bytes.
+    let encoding = exr::image::Encoding {
+        line_order: exr::meta::attribute::LineOrder::Increasing,
+        ..exr::image::Encoding::FAST_LOSSLESS
+    };
+    let mut image = Image::from_encoded_channels((tex.width, tex.height), encoding, channels);
     image.attributes.chromaticities = Some(Chromaticities {
         red: Vec2(0.64, 0.33),
         green: Vec2(0.30, 0.60),
@@ -208,5 +214,68 @@ pub fn to_exr(tex: &Texture) -> Result<Vec<u8>, ExportError> {
         .write()
         .to_buffered(&mut out)
         .map_err(|e| ExportError(format!("writing the OpenEXR file: {e}")))?;
-    Ok(out.into_inner())
+    let mut bytes = out.into_inner();
+    sort_header_attributes(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Puts the attributes of a single-part OpenEXR file's header in name order, in place.
+///
+/// The exr crate writes the attributes it does not know (`glory_*` here) from a hash map, in an
+/// order that changes with every map's random seed, so the same texture gave other bytes from one
+/// write to the next. The OpenEXR file layout (openexr.com, "OpenEXR File Layout": magic number,
+/// version field, then attributes as `name\0 type\0 size:i32 value` up to an empty name) gives the
+/// order no meaning, and the OpenEXR library itself writes them sorted by name (its header is a
+/// `std::map`). Reordering within the header keeps its length, so the offset table after it,
+/// which holds absolute file positions, stays right.
+fn sort_header_attributes(bytes: &mut [u8]) -> Result<(), ExportError> {
+    let bad = |why: &str| {
+        ExportError(format!(
+            "the OpenEXR header written is not as expected: {why}"
+        ))
+    };
+    if bytes.len() < 8 || bytes[..4] != [0x76, 0x2f, 0x31, 0x01] {
+        return Err(bad("no magic number"));
+    }
+    // Version field bit 12: a multi-part file, whose headers follow one another.
+    if bytes[5] & 0x10 != 0 {
+        return Err(bad("a multi-part file"));
+    }
+    let c_string = |at: usize| -> Result<usize, ExportError> {
+        bytes[at..]
+            .iter()
+            .position(|&b| b == 0)
+            .map(|n| at + n)
+            .ok_or_else(|| bad("an unterminated name"))
+    };
+    let mut attrs: Vec<(usize, usize, usize)> = Vec::new(); // (start, name end, end)
+    let mut at = 8;
+    loop {
+        let name_end = c_string(at)?;
+        if name_end == at {
+            break;
+        }
+        let type_end = c_string(name_end + 1)?;
+        let size_at = type_end + 1;
+        let size = bytes
+            .get(size_at..size_at + 4)
+            .map(|s| i32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+            .ok_or_else(|| bad("a truncated attribute"))?;
+        let end = usize::try_from(size)
+            .ok()
+            .and_then(|n| (size_at + 4).checked_add(n))
+            .filter(|&e| e <= bytes.len())
+            .ok_or_else(|| bad("an attribute longer than the file"))?;
+        attrs.push((at, name_end, end));
+        at = end;
+    }
+    let header = 8..at;
+    let mut sorted = attrs.clone();
+    sorted.sort_by(|a, b| bytes[a.0..a.1].cmp(&bytes[b.0..b.1]));
+    let reordered: Vec<u8> = sorted
+        .iter()
+        .flat_map(|&(s, _, e)| bytes[s..e].iter().copied())
+        .collect();
+    bytes[header].copy_from_slice(&reordered);
+    Ok(())
 }

@@ -4,7 +4,11 @@
 //! such a file back (the tests check that it round-trips exactly). No transfer function,
 //! no clipping: values above 1 (the glory's centre, the sky near the sun) survive for grading.
 //!
-//! Written with the `exr` crate (pure Rust, no C library; see this crate's README.md).
+//! Written with the `exr` crate (pure Rust, no C library; see this crate's README.md), in its
+//! default encoding (RLE, 64 × 64 tiles) but with the tiles in increasing order: the crate
+//! compresses tiles in parallel, and with the order left `unspecified` it writes them as they
+//! finish, so that the same image gave other bytes from one write to the next. Increasing order
+//! makes the file a function of the image (OpenEXR's `lineOrder` attribute says which order).
 
 use std::io::{Seek, Write};
 
@@ -23,13 +27,23 @@ pub fn srgb_chromaticities() -> Chromaticities {
     }
 }
 
+/// The `exr` crate's default encoding (RLE in 64 × 64 tiles) with the tiles written in increasing
+/// order, whatever order their parallel compression finishes in: the same image, the same bytes.
+pub fn repeatable_encoding() -> exr::image::Encoding {
+    exr::image::Encoding {
+        line_order: exr::meta::attribute::LineOrder::Increasing,
+        ..exr::image::Encoding::FAST_LOSSLESS
+    }
+}
+
 /// Write the image as a linear OpenEXR file (f32 RGB, lossless compression) to `w`.
 pub fn write_exr<W: Write + Seek>(img: &Image, w: W) -> Result<(), RenderError> {
     let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         let p = img.at(x, y);
         (p[0], p[1], p[2])
     });
-    let mut image = ExrImage::from_channels((img.width, img.height), channels);
+    let mut image =
+        ExrImage::from_encoded_channels((img.width, img.height), repeatable_encoding(), channels);
     image.attributes.chromaticities = Some(srgb_chromaticities());
     image
         .write()
