@@ -103,13 +103,16 @@ pub fn prepare_family(f: &FamilySpec) -> Result<FamilyPlan, FieldError> {
     })
 }
 
+/// A member as [`prepare_family_with`] needs it: its key's canonical bytes and its estimated cost.
+pub type KeyedMember = (Vec<u8>, f64);
+
 /// [`prepare_family`] with the members checked and keyed by `member`: for a member request, its
 /// key's canonical bytes and its estimated cost (in whatever unit `member` counts; the plan's
 /// estimate is then in that unit). The service keys members through its table source, so that a
 /// family's members are the tables its single requests make.
 pub fn prepare_family_with(
     f: &FamilySpec,
-    member: &mut dyn FnMut(&TableSpec) -> Result<(Vec<u8>, f64), FieldError>,
+    member: &mut dyn FnMut(&TableSpec) -> Result<KeyedMember, FieldError>,
 ) -> Result<FamilyPlan, FieldError> {
     let (lo, hi) = f.reff_um;
     let range = format!("{} to {} µm", REFF_RANGE_UM.0, REFF_RANGE_UM.1);
