@@ -89,8 +89,10 @@ paths:
 
         When the server is configured with a token (`--auth-token`, `GLORY_AUTH_TOKEN`), this
         operation needs `Authorization: Bearer <token>`: without it, or with another token, 401
-        (a problem, with `WWW-Authenticate: Bearer realm="glory"`). Every GET of what exists
-        stays public. Token or not, a computation this request would start is charged to the
+        (a problem, with `WWW-Authenticate: Bearer realm="glory"`). In public mode (`--public`)
+        without a token configured, a table that is not cached is refused with 403
+        (`urn:glory:problem:public-mode`): such a server computes nothing. Every GET of what
+        exists stays public. Token or not, a computation this request would start is charged to the
         client's budget of estimated compute-seconds per window (by address; the token's holders
         share one): past it, 429 with `Retry-After` and a problem of type
         `urn:glory:problem:rate-limited` with `estimate`, `limit` and `unit: seconds`. A table
@@ -146,6 +148,8 @@ paths:
         '400':
           $ref: '#/components/responses/Problem'
         '401':
+          $ref: '#/components/responses/Problem'
+        '403':
           $ref: '#/components/responses/Problem'
         '406':
           $ref: '#/components/responses/Problem'
@@ -380,10 +384,13 @@ paths:
         A picture whose table is not cached starts a computation, under the same policy as
         `POST /v1/luts`: with a token configured, a request without it may start only what the
         server's anonymous mode allows (by default computations estimated at most two seconds;
-        or none), else 401 with `estimate` and `limit` in seconds; cached pictures are public.
-        Every client's computations are charged to its budget of estimated compute-seconds: 429
+        or none), else 401 with `estimate` and `limit` in seconds; in public mode (`--public`)
+        nothing is computed for a request without the token (401 with a token configured, 403
+        `urn:glory:problem:public-mode` without one); cached pictures are public. Such a
+        refusal, and the 503 while the table is computed, carry `preview`: the URL of the
+        picture's approximate preview (`GET /v1/preview.png`). Every client's computations are charged to its budget of estimated compute-seconds: 429
         with `Retry-After` past it.
-      parameters:
+      parameters: &pictureParameters
         - name: preset
           in: query
           description: Scene preset (`fog`, an observer above a fog bank; the page at `/` lists them).
@@ -535,6 +542,8 @@ paths:
           $ref: '#/components/responses/Problem'
         '401':
           $ref: '#/components/responses/Problem'
+        '403':
+          $ref: '#/components/responses/Problem'
         '408':
           $ref: '#/components/responses/Problem'
         '422':
@@ -547,6 +556,77 @@ paths:
           $ref: '#/components/responses/Problem'
         '503':
           $ref: '#/components/responses/Unavailable'
+  /v1/preview.png:
+    get:
+      operationId: previewPicture
+      summary: The quickest honest picture for a parameter set (PNG), exact when cached, else approximate.
+      description: |
+        The parameters are `GET /v1/render.png`'s, checked the same way (400 and 422 naming the
+        parameter, the same pixel budget). This route never starts an exact computation, in any
+        mode, public included:
+
+        - when the exact picture is cached, or every table it needs is in memory or the store,
+          the exact picture (`Glory-Preview: exact`, with its `ETag`);
+        - otherwise an **approximate** picture: each table that is not cached is replaced by a
+          quick approximation inside its measured domain (docs/approximations.md): van de
+          Hulst's backscatter form where every angle is within 10° of backscatter, the size
+          parameters 30–250 and the index water-like; else the exact engine at 6 wavelengths
+          (interpolated with the angle scaled by λ) and a radius tolerance of 0.1. Each is
+          estimated first and refused beyond the server's preview limit (`--preview-seconds`,
+          2 s): 422 `urn:glory:problem:no-preview`, naming why each method was not used. The
+          answer says `Glory-Preview: approximate` and each table's method, has no `ETag` and
+          is `Cache-Control: no-store`; neither it nor its tables are kept or stored, so
+          nothing approximate is ever served as a table or as the exact picture.
+
+        Each approximate table is charged the preview limit against the client's budget of
+        compute-seconds (429 with `Retry-After` past it).
+      parameters: *pictureParameters
+      responses:
+        '200':
+          description: The picture, exact or approximate as `Glory-Preview` says.
+          headers:
+            Glory-Preview:
+              description: '`exact` (the picture `GET /v1/render.png` gives) or `approximate`.'
+              schema:
+                type: string
+                enum: [exact, approximate]
+            Glory-Preview-Method:
+              description: 'For an approximate picture, how each of its tables was made, in the order of `Glory-Tables`, separated by `; `: `cached` (the exact table), or a method and its setting (`van-de-hulst panel_dx=1`, `exact-wavelengths wavelengths=6,tolerance=0.1`).'
+              schema:
+                type: string
+            Glory-Preview-Estimate-Seconds:
+              description: For an approximate picture, the estimated seconds of its approximate tables.
+              schema:
+                type: number
+            Glory-Tables:
+              description: 'The ids the exact tables have (`id+id+…`); an approximate picture''s tables are not served under them.'
+              schema:
+                type: string
+            ETag:
+              description: The exact picture's tag (absent for an approximate one).
+              schema:
+                type: string
+            Cache-Control:
+              description: '`no-store` for an approximate picture; the exact picture''s `public, max-age=31536000, immutable`.'
+              schema:
+                type: string
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/Problem'
+        '408':
+          $ref: '#/components/responses/Problem'
+        '422':
+          $ref: '#/components/responses/Problem'
+        '429':
+          $ref: '#/components/responses/Unavailable'
+        '414':
+          $ref: '#/components/responses/Problem'
+        '431':
+          $ref: '#/components/responses/Problem'
   /:
     get:
       operationId: page
@@ -1059,5 +1139,8 @@ components:
           description: Seconds that job has left, estimated (503 `urn:glory:problem:computing`).
           type: number
           minimum: 0
+        preview:
+          description: 'The picture''s approximate preview, `/v1/preview.png?…` (a picture refused for want of the token or in public mode, or whose table is being computed).'
+          type: string
         request_id:
           type: string

@@ -41,6 +41,9 @@ use crate::source::CostedKey;
 /// Problem type of a client past its compute budget (429).
 pub const RATE_LIMITED: &str = "urn:glory:problem:rate-limited";
 
+/// Problem type of a computation refused in public mode without a token configured (403).
+pub const PUBLIC_MODE: &str = "urn:glory:problem:public-mode";
+
 /// Most client buckets kept; beyond it the fullest (those that would refill to the budget
 /// anyway) are forgotten first.
 pub const MAX_CLIENTS: usize = 100_000;
@@ -173,6 +176,23 @@ impl Admission {
         peak_bytes: f64,
     ) -> Result<Charge, Problem> {
         let seconds = finite_nonneg(prepared.estimated_seconds);
+        if config.public && !(caller.authorised && config.token().is_some()) {
+            let detail = format!(
+                "the table {} is not cached; this server is in public mode and serves cached \
+                 tables and pictures, and approximate previews (GET /v1/preview.png), only",
+                prepared.id
+            );
+            return Err(if config.token().is_some() {
+                needs_token(detail)
+            } else {
+                Problem::new(
+                    StatusCode::FORBIDDEN,
+                    PUBLIC_MODE,
+                    "This server computes no tables",
+                )
+                .detail(detail)
+            });
+        }
         if !caller.authorised {
             match config.anonymous_mode() {
                 AnonymousMode::Compute => {}
@@ -211,6 +231,26 @@ impl Admission {
             .pointer("")
             .estimate(peak_bytes, budget, "bytes"));
         }
+        self.charge(
+            config,
+            caller,
+            seconds,
+            &format!("the table {}", prepared.id),
+        )
+    }
+
+    /// Takes `seconds` of estimated computation (`what`, named in a refusal) from `caller`'s
+    /// budget, or refuses with 429: the per-client half of [`Admission::admit`], and all that an
+    /// approximate preview asks.
+    #[allow(clippy::result_large_err)] // the problem is the answer; it is built once.
+    pub fn charge(
+        &self,
+        config: &Config,
+        caller: &Caller,
+        seconds: f64,
+        what: &str,
+    ) -> Result<Charge, Problem> {
+        let seconds = finite_nonneg(seconds);
         let capacity = if caller.key == "token" {
             config.token_budget_seconds
         } else {
@@ -245,9 +285,8 @@ impl Admission {
                 "This client has spent its compute budget for now",
             )
             .detail(format!(
-                "the table {} is estimated at {} s of computation; this client may start {} s \
+                "{what} is estimated at {} s of computation; this client may start {} s \
                  per {} s and has {} s left; retry after {} s",
-                prepared.id,
                 glory_request::short(seconds),
                 glory_request::short(capacity),
                 glory_request::short(window),

@@ -101,8 +101,15 @@ pub struct Config {
     #[arg(long, env = "GLORY_ANONYMOUS", value_enum)]
     pub anonymous: Option<AnonymousMode>,
 
+    /// Public mode: a request without the bearer token (every request, when no token is set)
+    /// starts no table computation at all; it gets cached tables and pictures, and approximate
+    /// previews (`GET /v1/preview.png`). A refusal is 401 with a token configured, else 403.
+    #[arg(long, env = "GLORY_PUBLIC", default_value_t = false)]
+    pub public: bool,
+
     /// Largest estimated compute time, seconds, of a computation that a client without the
-    /// token may start in `preview` mode (a small table or a picture's approximate preview).
+    /// token may start in `preview` mode (a small table), and of a picture's approximate preview
+    /// (`GET /v1/preview.png`, for everyone).
     #[arg(long, env = "GLORY_PREVIEW_SECONDS", default_value_t = 2.0)]
     pub preview_seconds: f64,
 

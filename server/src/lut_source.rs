@@ -20,7 +20,9 @@ use glory_format::Table;
 use glory_optics::polydisperse::{self, SizeAveragedTable, TableRequest, WAVELENGTHS_AT_ONCE};
 use glory_request::TablePlan;
 
-use crate::source::{ComputeError, CostedKey, FieldError, JobProgress, TableSource, TableSpec};
+use crate::source::{
+    ComputeError, CostedKey, FieldError, JobProgress, PreviewTable, TableSource, TableSpec,
+};
 
 /// Tables from the exact builder.
 #[derive(Debug, Default, Clone, Copy)]
@@ -67,6 +69,15 @@ impl TableSource for LutSource {
     ) -> Result<Table, ComputeError> {
         let p = plan(prepared)?;
         Ok(build_in_groups(&p, WAVELENGTHS_AT_ONCE, job)?.table)
+    }
+
+    /// By [`preview_of`].
+    fn preview(&self, spec: &TableSpec, max_seconds: f64) -> Result<PreviewTable, ComputeError> {
+        let p = glory_request::prepare(spec).map_err(|e| ComputeError {
+            message: e.message.clone(),
+            pointer: Some(e.pointer.clone()),
+        })?;
+        preview_of(&p, max_seconds)
     }
 
     /// The builder's peak memory above the process's, by [`peak_bytes_of`].
@@ -175,6 +186,122 @@ pub fn build_in_groups(
         },
     );
     Ok(GroupedBuild { table, work })
+}
+
+/// Width in size parameter of the van de Hulst preview's fixed radius panels (the speed–accuracy
+/// chart's setting, docs/approximations.md).
+pub const PREVIEW_VDH_PANEL_DX: f64 = 1.0;
+/// Wavelengths the fallback preview computes exactly (interpolated to the table's with the angle
+/// scaled by λ): measured on the fog picture at 6, p95 ΔE2000 0.055 inside the rings
+/// (docs/approximations.md, "Speed against accuracy").
+pub const PREVIEW_WAVELENGTHS: usize = 6;
+/// Radius tolerance of the fallback preview (measured at 1e-1: p95 ΔE2000 0.039 inside the rings).
+pub const PREVIEW_TOLERANCE: f64 = 0.1;
+
+/// A quick approximate table for `p`, estimated at most `max_seconds` (one core's estimate over
+/// the cores, as [`LutSource::prepare`]'s):
+/// 1. van de Hulst's backscatter form (`PhaseMethod::VanDeHulst`, panels [`PREVIEW_VDH_PANEL_DX`]
+///    wide) when the table is inside its measured domain (size parameters 30–250, Re m 1.30–1.45,
+///    Im m ≤ 1e-3, every angle within 10° of backscatter: `PhaseMethod::check`);
+/// 2. otherwise the exact engine at [`PREVIEW_WAVELENGTHS`] wavelengths and a radius tolerance of
+///    [`PREVIEW_TOLERANCE`] (`PhaseMethod::ExactWavelengths`), whose domain is Mie's;
+/// 3. refused when that is estimated over `max_seconds` too, naming both reasons.
+///
+/// Every number is finite (`approx::build` checks it).
+pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, ComputeError> {
+    use glory_optics::approx::{self, Fallback, PhaseMethod};
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let req = &p.request;
+    let vdh = PhaseMethod::VanDeHulst {
+        panel_dx: PREVIEW_VDH_PANEL_DX,
+    };
+    let vdh_refusal = match vdh.check(req) {
+        Ok(()) => {
+            let seconds = vdh_core_seconds(req, PREVIEW_VDH_PANEL_DX) / cores;
+            if seconds <= max_seconds {
+                let t = approx::build(vdh, req, Fallback::Refuse, &|_| {})
+                    .map_err(|e| ComputeError::new(e.to_string()))?;
+                return Ok(PreviewTable {
+                    table: glory_request::to_format(p, &t.table),
+                    method: vdh.name().into(),
+                    setting: vdh.setting(),
+                    fallback_reason: None,
+                    estimated_seconds: seconds,
+                });
+            }
+            format!(
+                "van-de-hulst is estimated at {} s, over the preview's {} s",
+                glory_request::short(seconds),
+                glory_request::short(max_seconds)
+            )
+        }
+        Err(e) => glory_request::short_numbers(&e.to_string()),
+    };
+    let mut coarse = req.clone();
+    coarse.tolerance = req.tolerance.max(PREVIEW_TOLERANCE);
+    let nw = req.wavelengths_nm.len();
+    let n = PREVIEW_WAVELENGTHS.min(nw);
+    // What `ExactWavelengths(n)` builds: n wavelengths spread over the table's range.
+    let mut sub = coarse.clone();
+    if n < nw {
+        let (lo, hi) = (req.wavelengths_nm[0], req.wavelengths_nm[nw - 1]);
+        sub.wavelengths_nm = (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n.max(2) - 1) as f64)
+            .collect();
+    }
+    let seconds = sub
+        .estimate()
+        .map_err(|e| ComputeError::new(e.to_string()))?
+        .core_seconds
+        / cores;
+    if !(seconds <= max_seconds) {
+        return Err(ComputeError {
+            message: format!(
+                "no approximate preview within {} s: {vdh_refusal}; the exact engine at {n}                  wavelengths and tolerance {} is estimated at {} s",
+                glory_request::short(max_seconds),
+                glory_request::short(coarse.tolerance),
+                glory_request::short(seconds)
+            ),
+            pointer: Some(String::new()),
+        });
+    }
+    let method = if n < nw && n >= 2 {
+        PhaseMethod::ExactWavelengths(n)
+    } else {
+        PhaseMethod::Exact
+    };
+    let t = approx::build(method, &coarse, Fallback::Refuse, &|_| {})
+        .map_err(|e| ComputeError::new(e.to_string()))?;
+    Ok(PreviewTable {
+        table: glory_request::to_format(p, &t.table),
+        method: "exact-wavelengths".into(),
+        setting: format!(
+            "wavelengths={n},tolerance={}",
+            glory_request::short(coarse.tolerance)
+        ),
+        fallback_reason: Some(vdh_refusal),
+        estimated_seconds: seconds,
+    })
+}
+
+/// One core's seconds for the van de Hulst preview of `req`: per wavelength, the radii of its
+/// fixed panels ([`glory_optics::approx::APPROX_ORDER`] nodes each over the size parameters of the
+/// truncated distribution), each a Mie series to the largest order at the fit's 17 angles
+/// (the exact engine's per-term and per-term-angle costs, ≈ 12 ns and 0.22 ns, taken at 2 ns per
+/// term-angle for the fit's scalar sums).
+fn vdh_core_seconds(req: &TableRequest, panel_dx: f64) -> f64 {
+    let (r_min, r_max) = req.distribution.range();
+    let mut ns = 0.0;
+    for &l in &req.wavelengths_nm {
+        let k = 2.0 * std::f64::consts::PI * req.medium_index / (l / 1000.0);
+        let (x0, x1) = (k * r_min, k * r_max);
+        let radii =
+            ((x1 - x0) / panel_dx).ceil().max(1.0) * glory_optics::approx::APPROX_ORDER as f64;
+        let order = x1 + 4.05 * x1.cbrt() + 2.0;
+        ns += radii * order * (12.0 + 17.0 * 2.0);
+    }
+    let s = ns * 1e-9;
+    if s.is_finite() { s } else { f64::MAX }
 }
 
 /// The builder's peak memory, bytes, above what the process held before: a model fitted to the

@@ -49,6 +49,10 @@ pub struct Problem {
     /// The unit of `estimate` and `limit`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
+    /// An approximate preview of the picture asked for (`/v1/preview.png?…`), on a picture
+    /// refused or not ready because its table is not cached.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preview: Option<String>,
     /// Seconds for the `Retry-After` header (not in the body).
     #[serde(skip)]
     pub retry_after: Option<u64>,
@@ -79,6 +83,7 @@ impl Problem {
             estimate: None,
             limit: None,
             unit: None,
+            preview: None,
             retry_after: None,
         }
     }

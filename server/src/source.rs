@@ -50,6 +50,34 @@ pub trait TableSource: Send + Sync + 'static {
     ) -> Result<Table, ComputeError> {
         self.compute(prepared, &|f| job.report(f))
     }
+
+    /// A quick **approximate** stand-in for the table `spec` names, for a picture's preview
+    /// (`GET /v1/preview.png`): made by a cheap method inside its measured domain, estimated at
+    /// most `max_seconds`, or refused (`Err`, naming why). Blocking and CPU-bound, like
+    /// [`TableSource::compute`]. The table carries the exact table's key, so it must never be
+    /// cached, stored or served as a table: the service renders one picture from it and drops
+    /// it. The default makes none.
+    fn preview(&self, spec: &TableSpec, max_seconds: f64) -> Result<PreviewTable, ComputeError> {
+        let _ = (spec, max_seconds);
+        Err(ComputeError::new(
+            "this server's table source makes no approximate previews",
+        ))
+    }
+}
+
+/// An approximate table made by [`TableSource::preview`], and how.
+#[derive(Debug, Clone)]
+pub struct PreviewTable {
+    /// The numbers, in the layout of the exact table (and under its key: never store it).
+    pub table: Table,
+    /// The method's short name (`van-de-hulst`, `exact-wavelengths`), as in docs/approximations.md.
+    pub method: String,
+    /// The method's setting (`panel_dx=1`, `wavelengths=6,tolerance=0.1`).
+    pub setting: String,
+    /// Why a cheaper method was not used, when one was refused for this table.
+    pub fallback_reason: Option<String>,
+    /// The estimated seconds of the approximate build.
+    pub estimated_seconds: f64,
 }
 
 /// What a computation reports to, and learns from, its job.

@@ -131,6 +131,7 @@ pub(crate) async fn obtain(
         Err(p) => {
             state.metrics().refuse(match p.status {
                 401 => "unauthorized",
+                403 => "public",
                 429 => "client_budget",
                 _ => "over_budget",
             });

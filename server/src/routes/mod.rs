@@ -10,6 +10,7 @@ pub mod listing;
 pub mod luts;
 pub mod openapi;
 pub mod page;
+pub mod preview;
 pub mod render;
 
 use axum::Router;
@@ -25,6 +26,7 @@ pub const ROUTES: &[(&str, &[&str])] = &[
     ("/v1/luts/{id}", &["get", "head"]),
     ("/v1/jobs/{job}", &["get", "delete"]),
     ("/v1/render.png", &["get"]),
+    ("/v1/preview.png", &["get"]),
     ("/", &["get"]),
     ("/healthz", &["get"]),
     ("/readyz", &["get"]),
@@ -39,6 +41,7 @@ fn handlers() -> Vec<(&'static str, MethodRouter<AppState>)> {
         ("/v1/luts/{id}", get(luts::get)),
         ("/v1/jobs/{job}", get(jobs::get).delete(jobs::delete)),
         ("/v1/render.png", get(render::get)),
+        ("/v1/preview.png", get(preview::get)),
         ("/", get(page::get)),
         ("/healthz", get(health::healthz)),
         ("/readyz", get(health::readyz)),

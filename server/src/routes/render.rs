@@ -140,7 +140,14 @@ pub async fn get(
     for p in prepared {
         let entry = match luts::obtain(&state, &caller, p, PATH).await {
             TableState::Ready(entry) => entry,
-            TableState::Refused(p) => return refuse(p),
+            TableState::Refused(mut p) => {
+                // A picture refused for want of the token (or in public mode) may still be
+                // previewed.
+                if matches!(p.status, 401 | 403) {
+                    p.preview = Some(preview_url(&raw));
+                }
+                return refuse(p);
+            }
             TableState::Computing(flight) => {
                 if flight.job.estimated_seconds > state.config().inline_seconds {
                     computing.get_or_insert(flight.job.clone());
@@ -159,7 +166,7 @@ pub async fn get(
     }
     if let Some(job) = computing {
         m.render_outcome("computing");
-        return computing_response(&job);
+        return computing_response(&job, &raw);
     }
 
     match render(&state, plan, entries).await {
@@ -181,7 +188,7 @@ pub async fn get(
 
 /// Renders and encodes on a blocking thread, at most `--workers` at once; `entries` are the plan's
 /// tables in the order of [`PicturePlan::tables`].
-async fn render(
+pub(crate) async fn render(
     state: &AppState,
     plan: PicturePlan,
     entries: Vec<Arc<CachedTable>>,
@@ -256,7 +263,7 @@ fn not_modified(etag: &str, tables: Option<&str>) -> Response {
 
 /// 400 for a query string that does not deserialize: finds the parameter to blame by trying
 /// each one alone, and names it.
-fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
+pub(crate) fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
     let bad = |pointer: String, detail: String, allowed: Option<String>| {
         let mut p = Problem::new(
             StatusCode::BAD_REQUEST,
@@ -307,7 +314,7 @@ fn query_problem(error: &serde_urlencoded::de::Error, raw: &str) -> Problem {
     )
 }
 
-fn over_pixel_budget(w: usize, h: usize, limit: usize) -> Problem {
+pub(crate) fn over_pixel_budget(w: usize, h: usize, limit: usize) -> Problem {
     let pixels = w.saturating_mul(h);
     let mut p = Problem::new(
         StatusCode::UNPROCESSABLE_ENTITY,
@@ -327,7 +334,7 @@ fn over_pixel_budget(w: usize, h: usize, limit: usize) -> Problem {
 
 /// 503 while the table is computed: `Retry-After`, and a problem with the job's URL, its
 /// fraction done and the seconds left.
-fn computing_response(job: &crate::jobs::Job) -> Response {
+fn computing_response(job: &crate::jobs::Job, raw: &str) -> Response {
     let view = job.view();
     let eta = view.eta_seconds;
     let retry = (eta.ceil() as u64).clamp(1, MAX_RETRY_AFTER_S);
@@ -346,6 +353,7 @@ fn computing_response(job: &crate::jobs::Job) -> Response {
     .instance(PATH);
     p.estimate = Some(job.estimated_seconds);
     p.unit = Some("seconds".into());
+    p.preview = Some(preview_url(raw));
     let mut body = serde_json::to_value(&p).unwrap_or_else(|_| json!({}));
     if let Some(o) = body.as_object_mut() {
         o.insert("job".into(), json!(url));
@@ -362,11 +370,16 @@ fn computing_response(job: &crate::jobs::Job) -> Response {
     resp
 }
 
+/// The approximate preview of the picture of query `raw`.
+pub fn preview_url(raw: &str) -> String {
+    format!("{}?{raw}", super::preview::PATH)
+}
+
 /// The header naming the picture's tables (`id` or `id+id` for a fog of two regions), so that a
 /// page can show and offer the table behind the picture (`GET /v1/luts/{id}`).
 pub const TABLES_HEADER: &str = "glory-tables";
 
-fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
+pub(crate) fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
     if let Ok(v) = HeaderValue::from_str(etag) {
         h.insert(header::ETAG, v);
     }
@@ -378,7 +391,7 @@ fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
 }
 
-fn png_response(png: Bytes, etag: &str, tables: &str) -> Response {
+pub(crate) fn png_response(png: Bytes, etag: &str, tables: &str) -> Response {
     let mut resp = Response::new(Body::from(png));
     let h = resp.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));

@@ -13,6 +13,7 @@ mod listing;
 mod memory;
 mod openapi;
 mod page_chromium;
+mod preview;
 mod real_source;
 mod render;
 mod schemathesis;
