@@ -323,3 +323,101 @@ async fn the_page_shows_a_new_picture_when_a_slider_moves() {
     let (first, second) = result.expect("the browser part passed");
     eprintln!("first: {first}\nsecond: {second}");
 }
+
+/// While a long table computes, the page shows the picture's approximate preview under a
+/// progress bar with Cancel; clicking Cancel cancels the job (`DELETE /v1/jobs/{id}`: the job
+/// ends `cancelled`), stops the retries and leaves the page usable: a next picture loads.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_previews_a_computing_picture_and_cancels_its_job() {
+    let Some(binary) = chromium() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let server = TestServer::start_with_source(dir.path(), Arc::new(LutSource), |c| {
+        c.inline_seconds = 0.0;
+        c.preview_seconds = 30.0;
+    })
+    .await;
+    let base = server.base.clone();
+    // 10 µm droplets at 81 wavelengths, a 30° view: a ring table of a minute or more here, and
+    // outside van de Hulst's 10° (the preview's tables are the exact engine at 6 wavelengths).
+    let url = format!(
+        "{base}/#width=64&height=48&wavelengths_nm=380:780:81&reff_um=10&veff=0.05&fov_deg=30"
+    );
+    let b_base = base.clone();
+    let handle = tokio::runtime::Handle::current();
+    let result = tokio::task::spawn_blocking(move || {
+        let mut b = Browser::launch(&binary);
+        b.open(&url);
+        let shown = b.wait_for_value(
+            "the approximate preview while the table computes",
+            "(() => { const i = document.getElementById('picture'); if (!i) return {}; \
+               return {preview: i.dataset.preview || null, state: i.dataset.state, w: i.naturalWidth, \
+               note: document.getElementById('previewNote').textContent, \
+               busy: !document.getElementById('busy').hidden, \
+               cancel: !document.getElementById('cancel').classList.contains('hidden'), \
+               job: typeof job === 'string' ? job : null}; })()",
+            |v| v["preview"] == "approximate" && v["job"].is_string(),
+        );
+        assert_eq!(shown["state"], "computing", "{shown}");
+        assert_eq!(shown["w"], 64, "{shown}");
+        assert_eq!((&shown["busy"], &shown["cancel"]), (&json!(true), &json!(true)));
+        assert!(
+            shown["note"]
+                .as_str()
+                .unwrap()
+                .starts_with("approximate preview (exact-wavelengths"),
+            "{shown}"
+        );
+        let job = shown["job"].as_str().unwrap().to_string();
+        b.eval("(() => { document.getElementById('cancel').click(); return true; })()");
+        let cancelled = b.wait_for("the cancelled state", Duration::from_secs(30), |v| {
+            v["state"] == "cancelled"
+        });
+        assert_eq!(cancelled["busy"], false, "{cancelled}");
+        assert_eq!(cancelled["error"], false, "{cancelled}");
+        assert!(
+            cancelled["status"].as_str().unwrap().starts_with("cancelled"),
+            "{cancelled}"
+        );
+        // The job ends cancelled.
+        let t0 = Instant::now();
+        let state = loop {
+            let v: Value = handle.block_on(async {
+                reqwest::get(format!("{b_base}{job}"))
+                    .await
+                    .unwrap()
+                    .json()
+                    .await
+                    .unwrap()
+            });
+            if v["state"] != "running" && v["state"] != "queued" {
+                break v;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(60), "still {v}");
+            std::thread::sleep(Duration::from_millis(200));
+        };
+        assert_eq!(state["state"], "cancelled", "{state}");
+        // No retry loop after Cancel.
+        let retries = cancelled["retries"].as_u64();
+        std::thread::sleep(Duration::from_secs(3));
+        let later = b.wait_for("still cancelled", Duration::from_secs(5), |_| true);
+        assert_eq!(later["state"], "cancelled", "{later}");
+        assert_eq!(later["retries"].as_u64(), retries, "{later}");
+        // A next, small picture loads.
+        b.eval(
+            "(() => { const e = document.getElementById('wavelengths_nm'); e.value = '450,550,650'; \
+              e.dispatchEvent(new Event('input', {bubbles: true})); \
+              const r = document.getElementById('reff_um'); r.value = '4'; \
+              r.dispatchEvent(new Event('input', {bubbles: true})); return true; })()",
+        );
+        let next = b.wait_for("the next picture", Duration::from_secs(240), |v| {
+            v["state"] == "loaded"
+        });
+        let preview = b.eval("document.getElementById('picture').dataset.preview");
+        assert_eq!(preview, "", "the exact picture is not marked as a preview");
+        (state, next)
+    })
+    .await;
+    server.stop().await;
+    let (state, next) = result.expect("the browser part passed");
+    eprintln!("job: {state}\nnext: {next}");
+}
