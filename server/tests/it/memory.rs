@@ -1,9 +1,15 @@
-//! Memory bounded end to end: the real `glory-server` binary as a child process, three heavy
-//! tables asked for at once under a compute memory budget that holds one of them (by the
-//! builder's estimated peak), and the child's peak resident set (`VmHWM`) held under the budget
-//! above what it held before. Without the budget the three build side by side, and their peaks
-//! add up past it.
-
+//! Memory bounded end to end: the real `glory-server` binary as a child process, four heavy
+//! tables asked for at once, and the child's peak resident set (`VmHWM`) above what it held
+//! before. Under a compute memory budget that holds one of them (by the builder's estimated peak)
+//! the peak stays under the budget; the same four are measured without the budget too, and
+//! their peak must exceed it, so that the test can fail.
+//!
+//! The setup makes that failure certain rather than a matter of timing: four tables at once (with
+//! three, whose peaks overlapped only sometimes, the peak without the budget stayed under it in
+//! some runs), each of two wavelengths (one group of the builder: one peak per build, not one per
+//! group at phases that drift apart), identical in work (four temperatures), on the two build
+//! threads the peak-memory model was fitted with. Measured in six runs (BENCHMARKS.md §13): 55–64
+//! MB with the budget of 81 MB, 99–123 MB without.
 use std::io::BufRead;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -11,10 +17,13 @@ use std::time::{Duration, Instant};
 use glory_server::lut_source::peak_bytes_of;
 use serde_json::{Value, json};
 
-/// The three tables: 7 wavelengths × 901 angles of small droplets (about 24 MB each at their
-/// peak, a second or two to build), three temperatures.
+/// One table per temperature, asked for at once.
+const TEMPERATURES: [u32; 4] = [10, 11, 12, 13];
+
+/// The tables: 2 wavelengths × 901 angles of fog droplets (about 65 MB at the peak of one, a few
+/// seconds to build), one per temperature.
 fn body(t: u32) -> Value {
-    json!({"distribution": "gamma:reff_um=4,veff=0.05", "wavelengths_nm": "400:700:7",
+    json!({"distribution": "gamma:reff_um=10,veff=0.05", "wavelengths_nm": "450,650",
            "angles_deg": "90:180:901", "tolerance": 1e-2, "temperature_c": t, "precision": "f32"})
 }
 
@@ -34,17 +43,9 @@ impl Drop for Server {
     }
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_heavy_build_stays_under_the_compute_memory_budget() {
-    if !std::path::Path::new("/proc/self/status").exists() {
-        eprintln!("skipped: no /proc (VmHWM is Linux's)");
-        return;
-    }
-    let plan =
-        glory_request::prepare(&glory_request::TableSpec::from_body(&body(10)).unwrap()).unwrap();
-    let one = peak_bytes_of(&plan);
-    // Room for one at a time.
-    let budget = one.ceil() as u64;
+/// The peak resident set, bytes, that a fresh server reaches above its start while it builds the
+/// tables at once under a compute memory budget of `budget` bytes.
+async fn peak_of_three(budget: u64) -> u64 {
     let dir = tempfile::tempdir().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_glory-server"))
         .args(["--listen", "127.0.0.1:0", "--store"])
@@ -53,7 +54,7 @@ async fn a_heavy_build_stays_under_the_compute_memory_budget() {
             "--inline-seconds",
             "0",
             "--workers",
-            "3",
+            "4",
             "--compute-threads",
             "2",
         ])
@@ -88,7 +89,7 @@ async fn a_heavy_build_stays_under_the_compute_memory_budget() {
     let http = reqwest::Client::new();
     let before = vm_hwm_bytes(pid);
     let mut jobs = Vec::new();
-    for t in [10, 11, 12] {
+    for t in TEMPERATURES {
         let r = http
             .post(format!("{base}/v1/luts"))
             .json(&body(t))
@@ -118,10 +119,35 @@ async fn a_heavy_build_stays_under_the_compute_memory_budget() {
         }
     }
     let peak = vm_hwm_bytes(pid) - before;
-    eprintln!("peak {peak} bytes above {before}; estimate of one table {one:.0}, budget {budget}");
-    assert!(
-        peak <= budget,
-        "peak {peak} bytes over the budget {budget} (one table estimated at {one:.0})"
-    );
     drop(server);
+    peak
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_heavy_build_stays_under_the_compute_memory_budget() {
+    if !std::path::Path::new("/proc/self/status").exists() {
+        eprintln!("skipped: no /proc (VmHWM is Linux's)");
+        return;
+    }
+    let plan =
+        glory_request::prepare(&glory_request::TableSpec::from_body(&body(10)).unwrap()).unwrap();
+    let one = peak_bytes_of(&plan);
+    // Room for one at a time.
+    let budget = one.ceil() as u64;
+    let bounded = peak_of_three(budget).await;
+    // Without the budget (ten times larger), the same four side by side.
+    let unbounded = peak_of_three(10 * budget).await;
+    eprintln!(
+        "estimate of one table {one:.0} bytes, budget {budget}: peak {bounded} bytes with it, \
+         {unbounded} without"
+    );
+    assert!(
+        bounded <= budget,
+        "peak {bounded} bytes over the budget {budget} (one table estimated at {one:.0})"
+    );
+    assert!(
+        unbounded > budget,
+        "without the budget the peak {unbounded} bytes stayed under {budget}: the test could not \
+         fail"
+    );
 }
