@@ -8,7 +8,7 @@
 //! three, whose peaks overlapped only sometimes, the peak without the budget stayed under it in
 //! some runs), each of two wavelengths (one group of the builder: one peak per build, not one per
 //! group at phases that drift apart), identical in work (four temperatures), on the two build
-//! threads the peak-memory model was fitted with. Measured in six runs (BENCHMARKS.md §13): 55–64
+//! threads the peak-memory model was fitted with. Measured in three runs (BENCHMARKS.md §13): 55–64
 //! MB with the budget of 81 MB, 99–123 MB without.
 use std::io::BufRead;
 use std::process::{Child, Command, Stdio};
@@ -45,7 +45,7 @@ impl Drop for Server {
 
 /// The peak resident set, bytes, that a fresh server reaches above its start while it builds the
 /// tables at once under a compute memory budget of `budget` bytes.
-async fn peak_of_three(budget: u64) -> u64 {
+async fn peak_of_all(budget: u64) -> u64 {
     let dir = tempfile::tempdir().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_glory-server"))
         .args(["--listen", "127.0.0.1:0", "--store"])
@@ -134,9 +134,9 @@ async fn a_heavy_build_stays_under_the_compute_memory_budget() {
     let one = peak_bytes_of(&plan);
     // Room for one at a time.
     let budget = one.ceil() as u64;
-    let bounded = peak_of_three(budget).await;
+    let bounded = peak_of_all(budget).await;
     // Without the budget (ten times larger), the same four side by side.
-    let unbounded = peak_of_three(10 * budget).await;
+    let unbounded = peak_of_all(10 * budget).await;
     eprintln!(
         "estimate of one table {one:.0} bytes, budget {budget}: peak {bounded} bytes with it, \
          {unbounded} without"
