@@ -254,7 +254,8 @@ pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, Compu
         .map_err(|e| ComputeError::new(e.to_string()))?
         .core_seconds
         / cores;
-    if !(seconds <= max_seconds) {
+    // A NaN estimate is refused too.
+    if seconds.is_nan() || seconds > max_seconds {
         return Err(ComputeError {
             message: format!(
                 "no approximate preview within {} s: {vdh_refusal}; the exact engine at {n}                  wavelengths and tolerance {} is estimated at {} s",

@@ -83,6 +83,7 @@ pub async fn create(
 
 /// Where a table stands for a request that needs it: POST /v1/luts and GET /v1/render.png both
 /// go through [`obtain`].
+#[allow(clippy::large_enum_variant)] // a refusal is the answer; one is built per request.
 pub(crate) enum TableState {
     /// In memory or in the store.
     Ready(Arc<CachedTable>),

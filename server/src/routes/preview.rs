@@ -52,7 +52,7 @@ pub const METHOD_HEADER: &str = "glory-preview-method";
 /// Where a preview's table came from.
 enum Part {
     Exact(Arc<crate::cache::CachedTable>),
-    Approximate(crate::source::PreviewTable),
+    Approximate(Box<crate::source::PreviewTable>),
 }
 
 /// `GET /v1/preview.png` (and `HEAD`).
@@ -142,16 +142,16 @@ pub async fn get(
     let pool = state.pools().render();
     let source = state.source();
     let result = tokio::task::spawn_blocking(move || {
-        pool.install(|| -> Result<(Vec<u8>, Vec<String>, f64), Problem> {
+        pool.install(|| -> Result<(Vec<u8>, Vec<String>, f64), Box<Problem>> {
             let mut made = Vec::with_capacity(specs.len());
             for (spec, part) in specs.iter().zip(parts) {
                 made.push(match part {
                     Some(e) => Part::Exact(e),
-                    None => Part::Approximate(
+                    None => Part::Approximate(Box::new(
                         source
                             .preview(spec, max_seconds)
-                            .map_err(|e| no_preview(&e))?,
-                    ),
+                            .map_err(|e| Box::new(no_preview(&e)))?,
+                    )),
                 });
             }
             let tables: Vec<&glory_format::Table> = made
@@ -162,7 +162,7 @@ pub async fn get(
                 })
                 .collect();
             let png = picture::render_png_with(&plan, &tables, &|_| {})
-                .map_err(|e| render_failed(&e.to_string()))?;
+                .map_err(|e| Box::new(render_failed(&e.to_string())))?;
             let mut seconds = 0.0;
             let methods = made
                 .iter()
@@ -187,7 +187,7 @@ pub async fn get(
         }
         Ok(Err(p)) => {
             m.render_outcome("failed");
-            p.instance(PATH).into_response()
+            (*p).instance(PATH).into_response()
         }
         Err(join) => {
             tracing::error!(error = %join, "the preview panicked");
