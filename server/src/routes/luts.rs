@@ -87,6 +87,7 @@ pub async fn create(
 
 /// Where a table stands for a request that needs it: POST /v1/luts and GET /v1/render.png both
 /// go through [`obtain`].
+#[allow(clippy::large_enum_variant)] // a refusal is the answer; one is built per request.
 pub(crate) enum TableState {
     /// In memory or in the store.
     Ready(Arc<CachedTable>),
@@ -158,6 +159,7 @@ async fn obtain_as(
         Err(p) => {
             state.metrics().refuse(match p.status {
                 401 => "unauthorized",
+                403 => "public",
                 429 => "client_budget",
                 _ => "over_budget",
             });
