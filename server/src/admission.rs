@@ -248,12 +248,7 @@ impl Admission {
             .pointer("")
             .estimate(peak_bytes, budget, "bytes"));
         }
-        self.charge(
-            config,
-            caller,
-            seconds,
-            &format!("the table {}", prepared.id),
-        )
+        self.charge(config, caller, seconds, what)
     }
 
     /// Takes `seconds` of estimated computation (`what`, named in a refusal) from `caller`'s
