@@ -287,9 +287,12 @@ pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, Compu
 
 /// One core's seconds for the van de Hulst preview of `req`: per wavelength, the radii of its
 /// fixed panels ([`glory_optics::approx::APPROX_ORDER`] nodes each over the size parameters of the
-/// truncated distribution), each a Mie series to the largest order at the fit's 17 angles
-/// (the exact engine's per-term and per-term-angle costs, ≈ 12 ns and 0.22 ns, taken at 2 ns per
-/// term-angle for the fit's scalar sums).
+/// truncated distribution), each a Mie series to the largest order at the fit's 17 angles and
+/// the fit. Per radius and term, 25 × (12 ns + 17 × 2 ns): the exact engine's per-term cost and a
+/// scalar sum per angle, scaled 25 times to what was measured (a 64 × 48 picture at 12°, 10 µm
+/// fog, 21 wavelengths: 3.1–4.0 s on the shared 2-core machine, where the unscaled model said
+/// 0.13 s for it and its whole-sphere table together; bench/results/preview-2026-12-17T1247.txt).
+/// With it, such a picture's default preview is the cheaper exact fallback.
 fn vdh_core_seconds(req: &TableRequest, panel_dx: f64) -> f64 {
     let (r_min, r_max) = req.distribution.range();
     let mut ns = 0.0;
@@ -299,7 +302,7 @@ fn vdh_core_seconds(req: &TableRequest, panel_dx: f64) -> f64 {
         let radii =
             ((x1 - x0) / panel_dx).ceil().max(1.0) * glory_optics::approx::APPROX_ORDER as f64;
         let order = x1 + 4.05 * x1.cbrt() + 2.0;
-        ns += radii * order * (12.0 + 17.0 * 2.0);
+        ns += radii * order * 25.0 * (12.0 + 17.0 * 2.0);
     }
     let s = ns * 1e-9;
     if s.is_finite() { s } else { f64::MAX }

@@ -158,7 +158,8 @@ async fn public_mode_previews_uncached_pictures_and_stores_nothing() {
     s.stop().await;
 }
 
-/// Inside its measured domain the ring table is van de Hulst's form; a preview estimated over
+/// Inside its measured domain and the preview's limit the ring table is van de Hulst's form; a
+/// preview estimated over
 /// `--preview-seconds` is refused with a problem naming both methods' reasons (never a NaN
 /// picture); with a token, an anonymous picture refused for want of it links its preview.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -167,6 +168,8 @@ async fn van_de_hulst_inside_its_domain_and_a_refusal_beyond_the_budget() {
     let s = TestServer::start_with_source(dir.path(), Arc::new(LutSource), |c| {
         c.auth_token = Some("a-long-random-token".into());
         c.anonymous = Some(glory_server::config::AnonymousMode::Cached);
+        // Van de Hulst's form costs more than the exact fallback here (BENCHMARKS.md): allow it.
+        c.preview_seconds = 600.0;
     })
     .await;
     let r = s
