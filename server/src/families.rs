@@ -214,14 +214,13 @@ impl FamilyJob {
     /// Waits for the manifest.
     pub async fn wait(&self) -> FamilyOutcome {
         self.waiters.fetch_add(1, Ordering::Relaxed);
+        // Counted out however the wait ends (a request past its time limit drops it).
+        let _w = Waiting(self);
         let mut rx = self.rx.clone();
-        let out = match rx.wait_for(|o| o.is_some()).await {
+        match rx.wait_for(|o| o.is_some()).await {
             Ok(o) => o.clone().expect("waited for Some"),
             Err(_) => Err(Failure::Internal("the family's build was lost".into())),
-        };
-        self.waiters.fetch_sub(1, Ordering::Relaxed);
-        self.touch();
-        out
+        }
     }
 
     /// Counts member `spec` as obtained.
@@ -232,6 +231,17 @@ impl FamilyJob {
             self.rows_begun.fetch_add(1, Ordering::Relaxed);
         }
         self.got.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// Counts a waiter while it waits.
+struct Waiting<'a>(&'a FamilyJob);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        self.0.waiters.fetch_sub(1, Ordering::Relaxed);
+        // The grace period runs from when the last waiter left.
+        self.0.touch();
     }
 }
 
