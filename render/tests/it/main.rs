@@ -2,6 +2,7 @@
 
 mod colour_science;
 mod colour_tone;
+mod mitsuba_vs_glory;
 mod multiple_vs_disort;
 mod polarisation;
 mod render;
