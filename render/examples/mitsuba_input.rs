@@ -14,7 +14,8 @@
 //! bin of γ (the shadow, then annuli) their luminances, ratio ± 1σ (from the spread of Mitsuba's
 //! seeds) and the CIEDE2000 of the bins' mean colours, and ΔE2000 inside the rings
 //! (`compare::glory_delta_e`); Mitsuba's own noise in each is the same measure between the halves
-//! of its seeds. OUT.png: glory | Mitsuba | per-pixel ΔE2000 (black 0 to white 10), each pixel 4 × 4.
+//! of its seeds. OUT.png: glory | Mitsuba | per-pixel ΔE2000 between them | the same between the halves of
+//! Mitsuba's seeds (its noise); ΔE2000 from black (0) to white (10), each pixel 4 × 4.
 
 use glory_optics::colour::{self as oc, Lab, Rgb};
 use glory_render::colour::{ToRgb, exposure_scale, luminance};
@@ -298,17 +299,22 @@ fn compose(dir: &Path, out: &Path) {
         "per pixel inside the rings (γ ≤ {rings:.1}°, {px} pixels): ΔE2000 glory–Mitsuba 95th percentile {p95:.2}, max {max:.2}; \
          Mitsuba's halves {np95:.2}, {nmax:.2}"
     );
-    // glory | Mitsuba | ΔE2000, 2 white pixels between, each pixel 4 × 4.
+    // glory | Mitsuba | ΔE2000 glory–Mitsuba | ΔE2000 between Mitsuba's halves (its noise), 2 white
+    // pixels between, each pixel 4 × 4.
     let gap = 2;
-    let (tw, scale) = (3 * w + 2 * gap, 4);
+    let (tw, scale) = (4 * w + 3 * gap, 4);
     let mut px = vec![[1.0f32; 3]; tw * h];
+    let grey = |d: f64| {
+        let v = (d / 10.0).min(1.0) as f32;
+        [v, v, v]
+    };
     for y in 0..h {
         for x in 0..w {
             let (a, b) = (gi.at(x, y), mi_all.at(x, y));
             px[y * tw + x] = a;
             px[y * tw + w + gap + x] = b;
-            let v = (de(a, b) / 10.0).min(1.0) as f32;
-            px[y * tw + 2 * (w + gap) + x] = [v, v, v];
+            px[y * tw + 2 * (w + gap) + x] = grey(de(a, b));
+            px[y * tw + 3 * (w + gap) + x] = grey(de(mi_even.at(x, y), mi_odd.at(x, y)));
         }
     }
     let big = Image {

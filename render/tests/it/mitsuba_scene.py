@@ -22,7 +22,7 @@ irradiance 1 on a surface facing the sun, so pi L is pi L / E.
 
 Variant: $GLORY_MITSUBA_VARIANT, else llvm_ad_mono when Dr.Jit finds a libLLVM it supports
 ($DRJIT_LIBLLVM_PATH, else Debian's libllvm19 where installed; LLVM 19 works, Debian's 14 does
-not), else scalar_mono (several times slower).
+not), else scalar_rgb (at this size as fast: 5.4 CPU s against 4.8 for 48 × 36 × 512 paths).
 
 OUTPUT: {"variant", "bands": {id: [per seed: pi L / E per pixel, row-major from the top left]}}.
 """
@@ -54,9 +54,9 @@ def pick_variant():
         mi.Float(1.0) + 1.0
         return "llvm_ad_mono"
     except Exception as e:  # no usable libLLVM
-        print(f"mitsuba_scene: no LLVM variant ({e}); scalar_mono", file=sys.stderr)
-        mi.set_variant("scalar_mono")
-        return "scalar_mono"
+        print(f"mitsuba_scene: no LLVM variant ({e}); scalar_rgb", file=sys.stderr)
+        mi.set_variant("scalar_rgb")
+        return "scalar_rgb"
 
 
 def direction(elev, azim):

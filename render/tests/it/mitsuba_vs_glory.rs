@@ -35,7 +35,7 @@
 //! Needs a Python with mitsuba and numpy (`glory_testkit::python`): without it the test skips with
 //! one line, and fails under `GLORY_REQUIRE_ALL=1`. Mitsuba's LLVM variant needs a libLLVM that
 //! Dr.Jit supports (`DRJIT_LIBLLVM_PATH`, set by scripts/test.sh to Debian's libLLVM 19); without
-//! one the script falls back to the scalar variant, several times slower.
+//! one the script falls back to the scalar variant.
 
 use glory_export::mitsuba::{self, Options};
 use glory_render::light::Light;
@@ -169,7 +169,10 @@ fn bin_means(values: &[f64], bin: &[Option<usize>], n_bins: usize) -> Vec<f64> {
             n[*b] += 1;
         }
     }
-    sum.iter().zip(&n).map(|(s, &n)| s / n.max(1) as f64).collect()
+    sum.iter()
+        .zip(&n)
+        .map(|(s, &n)| s / n.max(1) as f64)
+        .collect()
 }
 
 fn bin_name(annuli: &[(f64, f64)], b: usize) -> String {
@@ -259,7 +262,10 @@ fn compare(
     let doc: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     let seeds: Vec<Vec<f64>> = serde_json::from_value(doc["bands"][&band_id].clone()).unwrap();
     assert_eq!(seeds.len(), SEEDS);
-    let per_seed: Vec<Vec<f64>> = seeds.iter().map(|img| bin_means(img, &bin, n_bins)).collect();
+    let per_seed: Vec<Vec<f64>> = seeds
+        .iter()
+        .map(|img| bin_means(img, &bin, n_bins))
+        .collect();
 
     let g = bin_means(&disk, &bin, n_bins);
     let gp = bin_means(&point, &bin, n_bins);
