@@ -7,11 +7,28 @@
 # (copied to bench/results/ with the date) and draws docs/builder-growth.png (`glory chart growth`).
 #
 # Run from the repository root: bench/growth/run.sh   (about 30 CPU-minutes; nice'd)
+# `bench/growth/run.sh goals` runs only the rows the goals read (about 4 CPU-minutes): the slice at
+# 1e-3 for r_eff 10, 20, 25, 50 µm, the full sphere at 10 µm, scatrs rtol 1e-5 at 10 µm, and the
+# radius rules (`glory-k7`, `glory-k21`: the 7- and 21-point Gauss–Kronrod pairs) beside the
+# default at 10 µm with their true error against a build at 1e-5, and the 7-point pair at 25 µm.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release -p glory-optics --example builder_growth
 cargo build --release -p glory-cli
 bin="${CARGO_TARGET_DIR:-target}/release"
+stamp=$(date -u +%Y-%m-%dT%H%M)
+if [ "${1:-}" = goals ]; then
+  {
+    GLORY_GROWTH_REF=1e-5 nice -n 10 "$bin/examples/builder_growth" \
+      glory 10 0.1 slice 1e-3 glory-k7 10 0.1 slice 1e-3 glory-k21 10 0.1 slice 1e-3
+    nice -n 10 "$bin/examples/builder_growth" \
+      glory 10 0.1 sphere 1e-3 glory 20 0.1 slice 1e-3 glory 25 0.1 slice 1e-3 \
+      glory-k7 25 0.1 slice 1e-3 glory 50 0.1 slice 1e-3 scatrs 10 0.1 slice 1e-5 | tail -n +2
+  } | tee docs/builder-growth.csv
+  cp docs/builder-growth.csv "bench/results/builder-growth-goals-$stamp.csv"
+  "$bin/glory" chart growth -o docs/builder-growth.png
+  exit 0
+fi
 args=()
 for r in 2 5 10 20 25 35 50; do
   for v in 0.1 0.02; do
@@ -31,7 +48,6 @@ for r in 2 5 10 20 25 35 50; do
   if [ "$r" -le 20 ]; then args+=(scatrs "$r" 0.1 slice 1e-4); fi
   if [ "$r" -le 5 ]; then args+=(scatrs "$r" 0.1 sphere 1e-5); fi
 done
-stamp=$(date -u +%Y-%m-%dT%H%M)
 nice -n 10 "$bin/examples/builder_growth" "${args[@]}" | tee docs/builder-growth.csv
 cp docs/builder-growth.csv "bench/results/builder-growth-$stamp.csv"
 "$bin/glory" chart growth -o docs/builder-growth.png

@@ -6,14 +6,16 @@
 //! `cargo run --release -p glory-optics --example builder_growth -- CODE R_EFF V_EFF slice|sphere
 //! TOL ...` (groups of five); `slice` is 601 angles 150–180°, `sphere` 1801 angles 0–180°. CODE is
 //! `glory` (the default builder), `glory-1band` (without the size bands: every final radius at the
-//! nodes of the largest droplet, as before them), `scatrs` (TOL is its rtol; one thread) or
+//! nodes of the largest droplet, as before them), `glory-k7`, `glory-k15`, `glory-k21` (the default
+//! builder with the 3/7, 7/15 or 10/21 Gauss–Kronrod pair, `BuildOptions::rule`; `GLORY_DX0` sets
+//! the initial panel width), `scatrs` (TOL is its rtol; one thread) or
 //! `estimate` (`TableRequest::estimate` of the request, no build: core-seconds, radii and units in
 //! the CPU, radii and work columns). With `GLORY_GROWTH_REF=TOL` each glory row also gives P11's
 //! largest relative error against a glory build at that tolerance (`true_error`).
 
 use glory_optics::distribution::Distribution;
 use glory_optics::polydisperse::{
-    BuildOptions, INITIAL_PANEL_DX, IndexModel, TableRequest, build, build_with_options,
+    BuildOptions, INITIAL_PANEL_DX, IndexModel, PanelRule, TableRequest, build, build_with_options,
 };
 use num_complex::Complex64;
 
@@ -88,12 +90,21 @@ fn main() {
         let n_angles = angles(set).len();
         let (c0, t0) = (cpu_seconds(), std::time::Instant::now());
         match code.as_str() {
-            "glory" | "glory-1band" => {
-                let req = request(r, v, set, tol);
-                let options = BuildOptions {
-                    size_bands: code == "glory",
+            "glory" | "glory-1band" | "glory-k7" | "glory-k15" | "glory-k21" => {
+                let mut req = request(r, v, set, tol);
+                if let Some(dx0) = std::env::var("GLORY_DX0").ok().and_then(|v| v.parse().ok()) {
+                    req.initial_panel_dx = dx0;
+                }
+                let mut options = BuildOptions {
+                    size_bands: code != "glory-1band",
                     ..BuildOptions::default()
                 };
+                match code.as_str() {
+                    "glory-k7" => options.rule = PanelRule::K7,
+                    "glory-k15" => options.rule = PanelRule::K15,
+                    "glory-k21" => options.rule = PanelRule::K21,
+                    _ => {}
+                }
                 let t = build_with_options(&req, &options, &|_| {}).unwrap();
                 let (cpu, wall) = (cpu_seconds() - c0, t0.elapsed().as_secs_f64());
                 let w = &t.wavelengths[0];

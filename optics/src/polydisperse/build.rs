@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::interpolation::{AngleInterpolation, sorted_distinct};
+pub use super::kronrod::PanelRule;
 use super::refine::integrate_wavelength;
 use super::request::TableRequest;
 use super::scratch::{ScratchPool, VecPool};
@@ -91,6 +92,8 @@ pub struct BuildOptions {
     /// own top order ([`BAND_RATIO`]); off, one band for the largest droplet (the builder before the
     /// bands, for measurements). On by default.
     pub size_bands: bool,
+    /// The Gauss–Kronrod pair of every radius panel.
+    pub rule: PanelRule,
 }
 
 impl Default for BuildOptions {
@@ -101,6 +104,7 @@ impl Default for BuildOptions {
             angle_nodes: true,
             speculate: true,
             size_bands: true,
+            rule: PanelRule::K15,
         }
     }
 }
@@ -165,6 +169,7 @@ pub fn build_with_options(
         let wl = Wavelength {
             k: 2.0 * std::f64::consts::PI * req.medium_index / (l / 1000.0),
             dx0: req.initial_panel_dx,
+            rule: options.rule,
             m: req.index.at(l)? / req.medium_index,
             bands: &bands,
             requested: req.angles_deg.len(),

@@ -22,6 +22,13 @@
 //! is below `tolerance` times the value. The table reports the largest such ratio as its
 //! `error_estimate`.
 //!
+//! The pair is a choice ([`BuildOptions::rule`], [`PanelRule`]): the 3/7 and 10/21 pairs build
+//! the same table to within the tolerance, for measurements; the 7/15 pair is the default. On the
+//! glory slice at 1e-3 (r_eff 10 µm) the 7-point pair sums 18 % less counted work for a true error
+//! of 3.1e-4 against the default's 5.4e-4 (the same estimate, 9.8e-4), with about as many
+//! coefficient computations and no clear gain in CPU time; the 21-point pair needs 23 % more radii
+//! (BENCHMARKS.md §2.4).
+//!
 //! ## Two stages
 //! Most of the radii that refinement evaluates are parents it later bisects (about 45 % on the glory
 //! slice). When the request has at least 2 × [`PROXY_ANGLES`] angles, the refinement above first runs
@@ -83,7 +90,7 @@ mod stage;
 mod table;
 
 pub use build::{
-    AngularKernel, BAND_RATIO, BATCH_TABLE_MAX_BYTES, BuildOptions, PROXY_ANGLES,
+    AngularKernel, BAND_RATIO, BATCH_TABLE_MAX_BYTES, BuildOptions, PROXY_ANGLES, PanelRule,
     WAVELENGTHS_AT_ONCE, build, build_with_kernel, build_with_options,
 };
 pub use estimate::CostEstimate;

@@ -112,7 +112,7 @@ fn refine(
             allowed: &allowed,
         });
         let mut new = evaluate_panels(wl, &halves, speculation.as_ref())?;
-        radii += 15 * new.len();
+        radii += wl.rule.nodes() * new.len();
         terms += new.iter().map(|p| p.terms).sum::<u64>();
         work += new.iter().map(|p| wl.work(p.band, p.terms)).sum::<f64>();
         if let Some(fw) = full {
@@ -186,7 +186,7 @@ pub(super) fn integrate_wavelength(
             }
             work += pw.work(ptop, pterms);
             let first = evaluate_panels(pw, &spans, None)?;
-            let first_radii = 15 * first.len();
+            let first_radii = pw.rule.nodes() * first.len();
             pterms += first.iter().map(|p| p.terms).sum::<u64>();
             work += first.iter().map(|p| pw.work(p.band, p.terms)).sum::<f64>();
             let report = |f: f64| progress(0.5 * f);
@@ -207,10 +207,12 @@ pub(super) fn integrate_wavelength(
             }
             stage_progress = (0.5, 0.5);
         }
+        // In span order, so that neighbours of one band share a batch.
+        spans.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         let mut first = evaluate_panels(wl, &spans, None)?;
         let mut fterms: u64 = first.iter().map(|p| p.terms).sum::<u64>() + speculated_terms;
         work += first.iter().map(|p| wl.work(p.band, p.terms)).sum::<f64>() + speculated_work;
-        radii += 15 * first.len();
+        radii += wl.rule.nodes() * first.len();
         first.append(&mut ready);
         // In span order, as one evaluation of every span would give them.
         first.sort_unstable_by(|a, b| a.a.total_cmp(&b.a));

@@ -104,6 +104,8 @@ impl Band<'_> {
 pub(super) struct Wavelength<'a> {
     pub(super) k: f64,
     pub(super) dx0: f64,
+    /// The Gauss–Kronrod pair of every panel.
+    pub(super) rule: kronrod::PanelRule,
     pub(super) m: Complex64,
     /// The stage's bands, ascending in `x_top`; the last covers every radius (and takes the
     /// atoms).
@@ -262,20 +264,66 @@ impl<'a> Wavelength<'a> {
         }
     }
 
-    /// Integrate over one panel with the (7, 15) pair.
+    /// Spans a batch evaluates together: as many as fill two groups of coefficient lanes (16
+    /// radii; `mie::coefficient_lanes` computes two groups to a call), at least one.
+    pub(super) fn spans_per_batch(&self) -> usize {
+        (16 / self.rule.nodes()).max(1)
+    }
+
+    /// Integrate over consecutive spans, in one batch where they share a band with a table (their
+    /// radii together against its table), else one by one ([`Self::panel`]).
+    fn panels(
+        &self,
+        spans: &[(f64, f64)],
+        scratch: &mut Scratch,
+    ) -> Result<Vec<Panel>, OpticsError> {
+        let band = self.band_of(spans[0].1);
+        let table = self.bands[band].table;
+        let same = spans.iter().all(|s| self.band_of(s.1) == band);
+        let (Some(table), true, true) = (table, same, spans.len() > 1) else {
+            return spans
+                .iter()
+                .map(|&(a, b)| self.panel(a, b, scratch))
+                .collect();
+        };
+        let n = self.rule.nodes();
+        let mut xs = [0.0; 2 * kronrod::MAX_NODES];
+        let mut xs_len = 0;
+        for &(a, b) in spans {
+            let nodes = kronrod::rule_nodes(self.rule, a, b);
+            for (r, _, _) in nodes.as_slice() {
+                xs[xs_len] = self.k * r;
+                xs_len += 1;
+            }
+        }
+        let j = self.bands[band].angles.len();
+        let (batch, i1, i2) = scratch.intensities(xs_len * j);
+        batch.evaluate_intensities(&xs[..xs_len], self.m, table, i1, i2)?;
+        spans
+            .iter()
+            .enumerate()
+            .map(|(s, &(a, b))| self.batched_panel(band, a, b, s * n, scratch))
+            .collect()
+    }
+
+    /// Integrate over one panel with the stage's Gauss–Kronrod pair.
     fn panel(&self, a: f64, b: f64, scratch: &mut Scratch) -> Result<Panel, OpticsError> {
         let band = self.band_of(b);
         let j = self.bands[band].angles.len();
         if let Some(table) = self.bands[band].table {
-            // All 15 radii at once against the band's table (`mie::batch`).
-            let xs = kronrod::nodes(a, b).map(|(r, _, _)| self.k * r);
-            let (batch, i1, i2) = scratch.intensities(15 * j);
-            batch.evaluate_intensities(&xs, self.m, table, i1, i2)?;
-            return self.batched_panel(band, a, b, scratch);
+            // All the panel's radii at once against the band's table (`mie::batch`).
+            let nodes = kronrod::rule_nodes(self.rule, a, b);
+            let mut xs = [0.0; kronrod::MAX_NODES];
+            for (x, (r, _, _)) in xs.iter_mut().zip(nodes.as_slice()) {
+                *x = self.k * r;
+            }
+            let (batch, i1, i2) = scratch.intensities(nodes.len * j);
+            batch.evaluate_intensities(&xs[..nodes.len], self.m, table, i1, i2)?;
+            return self.batched_panel(band, a, b, 0, scratch);
         }
         self.kronrod_panel(band, a, b, scratch, |scratch, kron, gauss, one| {
             let mut terms = 0;
-            for (r, wk, wg) in kronrod::nodes(a, b) {
+            for &(r, wk, wg) in kronrod::rule_nodes(self.rule, a, b).as_slice() {
                 let pdf = self.dist.pdf(r)?;
                 one.iter_mut().for_each(|v| *v = 0.0);
                 terms += self.add_radius(band, r, pdf, scratch, one)?;
@@ -312,38 +360,59 @@ impl<'a> Wavelength<'a> {
         Ok(panel)
     }
 
-    /// The same span at this wavelength's angles from the coefficients `scratch.batch` holds for its
-    /// nodes (a proxy stage's [`Self::panel`] just computed them); `None` without a table.
+    /// The spans `spans[i]` of `wanted` at this wavelength's angles from the coefficients
+    /// `scratch.batch` holds for the nodes of every span (a proxy stage's [`Self::panels`] just
+    /// computed them), each `None` without a table: the batch resummed once per band they fall in.
     fn resummed(
         &self,
-        a: f64,
-        b: f64,
+        spans: &[(f64, f64)],
+        wanted: &[usize],
         scratch: &mut Scratch,
-    ) -> Result<Option<Panel>, OpticsError> {
-        let band = self.band_of(b);
-        let Some(table) = self.bands[band].table else {
-            return Ok(None);
-        };
-        let j = self.bands[band].angles.len();
-        let (batch, i1, i2) = scratch.intensities(15 * j);
-        batch.resum_intensities(table, i1, i2)?;
-        self.batched_panel(band, a, b, scratch).map(Some)
+    ) -> Result<Vec<Option<Panel>>, OpticsError> {
+        let mut out: Vec<Option<Panel>> = (0..wanted.len()).map(|_| None).collect();
+        let mut done = vec![false; wanted.len()];
+        let count = self.rule.nodes() * spans.len();
+        for k in 0..wanted.len() {
+            if done[k] {
+                continue;
+            }
+            let band = self.band_of(spans[wanted[k]].1);
+            let Some(table) = self.bands[band].table else {
+                done[k] = true;
+                continue;
+            };
+            let j = self.bands[band].angles.len();
+            let (batch, i1, i2) = scratch.intensities(count * j);
+            batch.resum_intensities(table, i1, i2)?;
+            for l in k..wanted.len() {
+                let (a, b) = spans[wanted[l]];
+                if !done[l] && self.band_of(b) == band {
+                    let first = wanted[l] * self.rule.nodes();
+                    out[l] = Some(self.batched_panel(band, a, b, first, scratch)?);
+                    done[l] = true;
+                }
+            }
+        }
+        Ok(out)
     }
 
-    /// The panel from its 15 radii's |S1|², |S2|² in `scratch.i1`, `i2` and their coefficients in
-    /// `scratch.batch`.
+    /// The panel from its radii's |S1|², |S2|² in `scratch.i1`, `i2` and their coefficients in
+    /// `scratch.batch`, from the batch's sphere `first` on.
     fn batched_panel(
         &self,
         band: usize,
         a: f64,
         b: f64,
+        first: usize,
         scratch: &mut Scratch,
     ) -> Result<Panel, OpticsError> {
         let j = self.bands[band].angles.len();
         self.kronrod_panel(band, a, b, scratch, |scratch, kron, gauss, one| {
             let mut terms = 0;
-            let cs = scratch.batch.coefficients();
-            for (i, ((r, wk, wg), c)) in kronrod::nodes(a, b).iter().zip(cs).enumerate() {
+            let cs = &scratch.batch.coefficients()[first..];
+            let nodes = kronrod::rule_nodes(self.rule, a, b);
+            for (i, ((r, wk, wg), c)) in nodes.as_slice().iter().zip(cs).enumerate() {
+                let i = first + i;
                 let pdf = self.dist.pdf(*r)?;
                 let (s1, s2) = (&scratch.i1[i * j..][..j], &scratch.i2[i * j..][..j]);
                 terms += scratch.batch.terms_used()[i] as u64;
@@ -399,28 +468,57 @@ impl<'a> Wavelength<'a> {
     }
 }
 
-/// Evaluate panels in parallel, one per task, each thread with its own Mie scratch; with
-/// `speculation`, a panel born below [`SPECULATION_SCORE`] is evaluated for its full stage too.
+/// Evaluate panels in parallel, [`Wavelength::spans_per_batch`] consecutive spans per task, each
+/// thread with its own Mie scratch; with `speculation`, a panel born below [`SPECULATION_SCORE`] is
+/// evaluated for its full stage too.
 pub(super) fn evaluate_panels(
     wl: &Wavelength<'_>,
     spans: &[(f64, f64)],
     speculation: Option<&Speculation<'_, '_>>,
 ) -> Result<Vec<Panel>, OpticsError> {
-    spans
-        .par_iter()
+    let groups: Vec<Vec<Panel>> = spans
+        .par_chunks(wl.spans_per_batch())
         .map_init(
             || wl.lease(),
-            |lease, &(a, b)| {
+            |lease, chunk| {
                 let scratch = &mut lease.scratch;
-                let mut p = wl.panel(a, b, scratch)?;
-                // Only after a batched panel: `resummed` sums the coefficients the batch holds.
-                if let (Some(sp), Some(_)) = (speculation, wl.bands[p.band].table) {
-                    if p.score(sp.allowed) < SPECULATION_SCORE {
-                        p.full = sp.full.resummed(a, b, scratch)?.map(Box::new);
-                    }
+                let mut ps = wl.panels(chunk, scratch)?;
+                let Some(sp) = speculation else {
+                    return Ok(ps);
+                };
+                // Only after a batched evaluation: `resummed` sums the coefficients the batch
+                // holds (all of the chunk's spans when they were evaluated together, else the
+                // last span's).
+                let together = chunk.len() > 1 && ps.iter().all(|p| p.band == ps[0].band);
+                let wanted: Vec<usize> = ps
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, p)| {
+                        wl.bands[p.band].table.is_some()
+                            && (together || *i == ps.len() - 1)
+                            && p.score(sp.allowed) < SPECULATION_SCORE
+                    })
+                    .map(|(i, _)| i)
+                    .collect();
+                // A chunk evaluated together is resummed whole: only when all of it qualifies
+                // (on the r_eff 10 µm slice with the 7-point rule, resumming part-qualified pairs
+                // cost 10 % more CPU for the same table).
+                if wanted.is_empty() || (together && wanted.len() < ps.len()) {
+                    return Ok(ps);
                 }
-                Ok(p)
+                let (held, offset) = if together {
+                    (chunk, 0)
+                } else {
+                    (&chunk[chunk.len() - 1..], chunk.len() - 1)
+                };
+                let local: Vec<usize> = wanted.iter().map(|i| i - offset).collect();
+                let full = sp.full.resummed(held, &local, scratch)?;
+                for (i, f) in wanted.into_iter().zip(full) {
+                    ps[i].full = f.map(Box::new);
+                }
+                Ok(ps)
             },
         )
-        .collect()
+        .collect::<Result<_, OpticsError>>()?;
+    Ok(groups.into_iter().flatten().collect())
 }

@@ -3,7 +3,9 @@
 
 use glory_optics::distribution::{Distribution, TruncatedDistribution};
 use glory_optics::mie::{AngleSet, mie};
-use glory_optics::polydisperse::{INITIAL_PANEL_DX, IndexModel, TableRequest, build};
+use glory_optics::polydisperse::{
+    BuildOptions, INITIAL_PANEL_DX, IndexModel, PanelRule, TableRequest, build, build_with_options,
+};
 use num_complex::Complex64;
 
 fn request(
@@ -324,31 +326,54 @@ fn estimate_follows_the_build() {
 }
 
 /// The reported error estimate bounds the true error over the whole range of droplet sizes the
-/// service builds for, r_eff 2–50 µm: at tolerance 1e-2, 121 angles over 150–180° (the integrand is
-/// roughest near 180°; enough angles for the proxy stage and, below the largest droplets, for size
-/// bands on Chebyshev nodes), against a reference at 1e-3 (whose own error its estimate bounds,
-/// checked above against 1e-5).
+/// service builds for, r_eff 2–50 µm (2, 5, 10, 25 µm at v_eff 0.1 and 50 µm at 0.02): at tolerance
+/// 1e-2, 121 angles over 150–180° (the integrand is roughest near 180°; enough angles for the proxy
+/// stage and, below the largest droplets, for size bands on Chebyshev nodes), against a reference at
+/// 1e-3 (whose own error its estimate bounds, checked above against 1e-5). At r_eff 10 µm also with
+/// the 7- and 21-point Gauss–Kronrod pairs (`BuildOptions::rule`), whose tables the builder can make
+/// for measurements.
 #[test]
 fn error_estimate_holds_from_small_to_large_droplets() {
     let angles: Vec<f64> = (0..121).map(|i| 150.0 + 0.25 * i as f64).collect();
-    for (r_eff, v_eff) in [(2.0, 0.1), (10.0, 0.1), (50.0, 0.02)] {
+    let cases = [
+        (2.0, 0.1, PanelRule::K15),
+        (5.0, 0.1, PanelRule::K15),
+        (10.0, 0.1, PanelRule::K15),
+        (10.0, 0.1, PanelRule::K7),
+        (10.0, 0.1, PanelRule::K21),
+        (25.0, 0.1, PanelRule::K15),
+        (50.0, 0.02, PanelRule::K15),
+    ];
+    let mut reference = None;
+    for (r_eff, v_eff, rule) in cases {
         let dist = Distribution::gamma_eff(r_eff, v_eff)
             .unwrap()
             .truncate_default(1e-5)
             .unwrap();
-        let reference = build(
-            &request(dist.clone(), vec![550.0], angles.clone(), 1e-3),
-            &|_| {},
-        )
-        .unwrap();
-        let truth = &reference.wavelengths[0];
-        let t = build(&request(dist, vec![550.0], angles.clone(), 1e-2), &|_| {}).unwrap();
+        // One reference per size, by the default rule.
+        if rule == PanelRule::K15 {
+            reference = Some(
+                build(
+                    &request(dist.clone(), vec![550.0], angles.clone(), 1e-3),
+                    &|_| {},
+                )
+                .unwrap(),
+            );
+        }
+        let truth = &reference.as_ref().unwrap().wavelengths[0];
+        let options = BuildOptions {
+            rule,
+            ..BuildOptions::default()
+        };
+        let req = request(dist, vec![550.0], angles.clone(), 1e-2);
+        let t = build_with_options(&req, &options, &|_| {}).unwrap();
         let w = &t.wavelengths[0];
         assert!(
             w.error_estimate <= 1e-2,
-            "r_eff {r_eff}: estimate {}",
+            "r_eff {r_eff}, {rule:?}: estimate {}",
             w.error_estimate
         );
+        assert!(w.p11.iter().all(|p| p.is_finite() && *p > 0.0));
         let worst = w
             .p11
             .iter()
@@ -357,7 +382,7 @@ fn error_estimate_holds_from_small_to_large_droplets() {
             .fold(0.0, f64::max);
         assert!(
             worst <= w.error_estimate + truth.error_estimate,
-            "r_eff {r_eff}: true error {worst:e} > estimate {:e} (+ the reference's {:e})",
+            "r_eff {r_eff}, {rule:?}: true error {worst:e} > estimate {:e} (+ the reference's {:e})",
             w.error_estimate,
             truth.error_estimate
         );
