@@ -742,7 +742,8 @@ fn plot_stability(
 /// `bench/growth/run.sh`): one table built, by glory's builder or a peer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GrowthRow {
-    /// `glory`, `glory-1band` (the builder without its size bands) or `scatrs`.
+    /// `glory`, a variant of it (`glory-1band`: without its size bands; `glory-k7`, `glory-k15`,
+    /// `glory-k21`: with that Gauss–Kronrod pair) or `scatrs`.
     pub code: String,
     pub r_eff_um: f64,
     pub v_eff: f64,
