@@ -2,14 +2,20 @@
 # Load benchmark of glory-server's cached GETs, with nginx serving the same bytes as static files
 # in the same run as the peer.
 #
-#   bench/load/run.sh            # RATE=2000 DURATION=10 CONNECTIONS=16
+#   bench/load/run.sh            # RATE=2000 DURATION=10 CONNECTIONS=16 ROUNDS=5
+#                                # SERVER_CPUS=0 CLIENT_CPUS=1 WRK_DURATION=5
 #
 # Starts a release glory-server (real table source) on a temporary store, POSTs a small table and
 # renders one picture (so both are cached), copies their bytes into an nginx root, then for each
 # of the four targets (glory /v1/luts/{id}, nginx lut, glory /v1/render.png, nginx png) runs
 #   1. glory-load (bench/load/src/main.rs): a fixed RATE, latency from the intended send time;
 #   2. wrk --latency: closed loop, as fast as it goes (throughput; its latencies are not at a fixed
-#      rate).
+#      rate), ROUNDS times, glory and nginx alternately (glory lut, nginx lut, glory png, nginx png,
+#      then again), so that both see the same machine; the ratio of each round, and their median.
+# The machine is shared: glory-server and nginx run pinned to the same CPUs (SERVER_CPUS, with as
+# many nginx workers as glory's runtime has threads: one per CPU of the set), the load
+# generators to others (CLIENT_CPUS), so that neither side takes the other's CPU. RATE=0 skips
+# the fixed-rate part.
 # Writes everything to bench/results/load-<UTC time>.txt and prints it.
 set -euo pipefail
 
@@ -17,6 +23,20 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 RATE=${RATE:-2000}
 DURATION=${DURATION:-10}
 CONNECTIONS=${CONNECTIONS:-16}
+ROUNDS=${ROUNDS:-5}
+WRK_DURATION=${WRK_DURATION:-5}
+SERVER_CPUS=${SERVER_CPUS:-0}
+CLIENT_CPUS=${CLIENT_CPUS:-1}
+# CPUs in a taskset list such as 0 or 0-1 or 0,2.
+ncpus() {
+    python3 -c 'import sys
+n = 0
+for part in sys.argv[1].split(","):
+    a, _, b = part.partition("-")
+    n += int(b) - int(a) + 1 if b else 1
+print(n)' "$1"
+}
+SERVER_THREADS=$(ncpus "$SERVER_CPUS")
 NGINX=${NGINX:-/usr/sbin/nginx}
 WRK=${WRK:-wrk}
 
@@ -40,7 +60,7 @@ BASE=http://127.0.0.1:$PORT
 NBASE=http://127.0.0.1:$NPORT
 
 # Per-request log lines are INFO; at 2000 req/s they would measure the log writer, not the service.
-RUST_LOG=${RUST_LOG:-warn} "$SERVER" --listen "127.0.0.1:$PORT" --store "$TMP/store" \
+RUST_LOG=${RUST_LOG:-warn} taskset -c "$SERVER_CPUS" "$SERVER" --listen "127.0.0.1:$PORT" --store "$TMP/store" \
     > "$TMP/logs/server.log" 2>&1 &
 SPID=$!
 NPID=
@@ -77,7 +97,7 @@ USER_LINE=
 [ "$(id -u)" = 0 ] && USER_LINE="user root;"
 cat > "$TMP/nginx.conf" <<EOF
 $USER_LINE
-worker_processes auto;
+worker_processes $SERVER_THREADS;
 daemon off;
 pid $TMP/nginx.pid;
 error_log $TMP/logs/nginx-error.log warn;
@@ -96,29 +116,64 @@ http {
     }
 }
 EOF
-"$NGINX" -c "$TMP/nginx.conf" -p "$TMP" &
+taskset -c "$SERVER_CPUS" "$NGINX" -c "$TMP/nginx.conf" -p "$TMP" &
 NPID=$!
 for _ in $(seq 100); do curl -fsS -o /dev/null "$NBASE/render.png" 2>/dev/null && break; sleep 0.1; done
 
 OUT=$ROOT/bench/results/load-$(date -u +%Y-%m-%dT%H%M).txt
+LOAD_PIN=(taskset -c "$CLIENT_CPUS")
 {
     echo "# bench/load/run.sh  $(date -u +%Y-%m-%dT%H:%M:%SZ)  $(nproc) CPUs  $(uname -r)"
     echo "# load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "# server and nginx on CPUs $SERVER_CPUS ($SERVER_THREADS runtime threads, $SERVER_THREADS nginx workers); load generators on CPUs $CLIENT_CPUS"
     echo "# table $ID: $(stat -c %s "$TMP/www/lut.glorylut") bytes; picture: $(stat -c %s "$TMP/www/render.png") bytes"
-    echo "# glory-load: rate $RATE/s, $DURATION s (+1 s warm-up), $CONNECTIONS connections"
-    for target in "glory-lut $BASE/v1/luts/$ID" "nginx-lut $NBASE/luts/$ID" \
-                  "glory-png $BASE$PICTURE" "nginx-png $NBASE/render.png"; do
-        set -- $target
-        echo "$1 $("$LOAD" --url "$2" --rate "$RATE" --duration "$DURATION" --connections "$CONNECTIONS")"
-    done
-    echo "# wrk --latency -t2 -c$CONNECTIONS -d${DURATION}s (closed loop, as fast as it goes)"
-    for target in "glory-lut $BASE/v1/luts/$ID" "nginx-lut $NBASE/luts/$ID" \
-                  "glory-png $BASE$PICTURE" "nginx-png $NBASE/render.png"; do
-        set -- $target
-        echo "## $1"
-        "$WRK" --latency -t2 -c"$CONNECTIONS" -d"${DURATION}s" "$2" | sed -n '/Thread Stats/,$p'
+    if [ "$RATE" != 0 ]; then
+        echo "# glory-load: rate $RATE/s, $DURATION s (+1 s warm-up), $CONNECTIONS connections"
+        for target in "glory-lut $BASE/v1/luts/$ID" "nginx-lut $NBASE/luts/$ID" \
+                      "glory-png $BASE$PICTURE" "nginx-png $NBASE/render.png"; do
+            set -- $target
+            echo "$1 $("${LOAD_PIN[@]}" "$LOAD" --url "$2" --rate "$RATE" --duration "$DURATION" --connections "$CONNECTIONS")"
+        done
+    fi
+    WRK_THREADS=$(ncpus "$CLIENT_CPUS")
+    echo "# wrk --latency -t$WRK_THREADS -c$CONNECTIONS -d${WRK_DURATION}s (closed loop, as fast as it goes), $ROUNDS rounds"
+    for round in $(seq "$ROUNDS"); do
+        for target in "glory-lut $BASE/v1/luts/$ID" "nginx-lut $NBASE/luts/$ID" \
+                      "glory-png $BASE$PICTURE" "nginx-png $NBASE/render.png"; do
+            set -- $target
+            echo "## round $round $1"
+            "${LOAD_PIN[@]}" "$WRK" --latency -t"$WRK_THREADS" -c"$CONNECTIONS" -d"${WRK_DURATION}s" "$2" \
+                | sed -n '/Thread Stats/,$p'
+        done
     done
     echo "# server metrics after the run"
     curl -sS "$BASE/metrics" | grep -E '^glory_(render_requests|cache_hits|tables_computed)_total' || true
+    echo "# load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
 } | tee "$OUT"
+# The rate of each round, each round's ratio to nginx, and the medians.
+python3 - "$OUT" <<'PY' | tee -a "$OUT"
+import re, statistics, sys
+rates = {}
+name = None
+for line in open(sys.argv[1]):
+    m = re.match(r"## round (\d+) (\S+)", line)
+    if m:
+        name = (int(m.group(1)), m.group(2))
+    m = re.match(r"Requests/sec:\s+([\d.]+)", line)
+    if m and name:
+        rates[name] = float(m.group(1))
+print("# closed loop, requests/s by round: glory-lut nginx-lut ratio | glory-png nginx-png ratio")
+ratios = {"lut": [], "png": []}
+for r in sorted({k[0] for k in rates}):
+    row = []
+    for t in ("lut", "png"):
+        g, n = rates.get((r, "glory-" + t)), rates.get((r, "nginx-" + t))
+        if g and n:
+            ratios[t].append(g / n)
+            row.append(f"{g:9.0f} {n:9.0f} {g / n:.3f}")
+    print(f"round {r}: " + " | ".join(row))
+for t, v in ratios.items():
+    if v:
+        print(f"median ratio {t}: {statistics.median(v):.3f} (min {min(v):.3f}, max {max(v):.3f}, {len(v)} rounds)")
+PY
 echo "wrote $OUT"

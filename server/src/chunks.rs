@@ -18,7 +18,8 @@
 //!
 //! [`TableSource::splits_by_wavelength`]: crate::TableSource::splits_by_wavelength
 
-use std::time::Duration;
+use std::collections::{HashMap, HashSet};
+use std::time::{Duration, Instant};
 
 use bytes::Bytes;
 use glory_format::{Precision, Table, TableId, TableKey};
@@ -105,7 +106,13 @@ pub fn prepare(state: &AppState, key: &TableKey) -> Option<crate::CostedKey> {
 /// worker: starts the first chunk of any plan in the store that is neither stored, nor computed
 /// here, nor claimed by a live claim (one chunk at a time, so that a replica does not claim more
 /// than it can compute now).
+///
+/// What it learnt stays in [`Seen`] between rounds, so that an idle replica's round costs one
+/// listing of the plans rather than a read of each plan and two requests per chunk: a plan is
+/// read once (it never changes while it exists), a chunk found stored is not looked at again
+/// while its plan exists, and one found claimed not until its claim's next renewal is due.
 pub async fn scout(state: AppState) {
+    let mut seen = Seen::default();
     loop {
         tokio::select! {
             _ = tokio::time::sleep(Duration::from_secs(1)) => {}
@@ -117,28 +124,77 @@ pub async fn scout(state: AppState) {
         if state.jobs().free_workers() == 0 {
             continue;
         }
-        let _ = take_one(&state).await;
+        let _ = take_one(&state, &mut seen).await;
     }
 }
 
-async fn take_one(state: &AppState) -> Result<(), crate::StoreError> {
+/// What a scout learnt in its earlier rounds.
+#[derive(Default)]
+pub struct Seen {
+    /// Plans read, by their path in the store and modification time.
+    plans: HashMap<object_store::path::Path, (i64, Plan)>,
+    /// Chunks found stored (a chunk is removed only with its plan, after the assembly).
+    stored: HashSet<TableId>,
+    /// Chunks found claimed by a live claim, and when to look at them again.
+    claimed: HashMap<TableId, Instant>,
+}
+
+impl Seen {
+    /// Forgets plans no longer listed (and a plan written again since), with their chunks.
+    fn keep_only(&mut self, listed: &[(object_store::path::Path, i64)]) {
+        let before = self.plans.len();
+        self.plans
+            .retain(|path, (modified, _)| listed.iter().any(|(p, m)| p == path && m == modified));
+        if self.plans.len() != before {
+            let wanted: HashSet<TableId> = self
+                .plans
+                .values()
+                .flat_map(|(_, plan)| plan.chunks.iter().map(TableKey::id))
+                .collect();
+            self.stored.retain(|id| wanted.contains(id));
+            self.claimed.retain(|id, _| wanted.contains(id));
+        }
+    }
+}
+
+/// One round of [`scout`]: starts at most one chunk.
+pub async fn take_one(state: &AppState, seen: &mut Seen) -> Result<(), crate::StoreError> {
     let store = state.store();
-    let plans = store.list(&store.chunk_plans()).await?;
-    for m in plans {
-        let Some(bytes) = store.read(&m.location).await? else {
-            continue;
-        };
-        let Ok(plan) = serde_json::from_slice::<Plan>(&bytes) else {
-            continue;
-        };
-        for key in &plan.chunks {
+    let listed: Vec<(object_store::path::Path, i64)> = store
+        .list(&store.chunk_plans())
+        .await?
+        .into_iter()
+        .map(|m| (m.location, m.last_modified.timestamp_millis()))
+        .collect();
+    seen.keep_only(&listed);
+    let recheck = claims::renew_every(state.jobs().lease());
+    for (path, modified) in &listed {
+        if !seen.plans.contains_key(path) {
+            let Some(bytes) = store.read(path).await? else {
+                continue;
+            };
+            let Ok(plan) = serde_json::from_slice::<Plan>(&bytes) else {
+                continue;
+            };
+            seen.plans.insert(path.clone(), (*modified, plan));
+        }
+        let keys = seen.plans[path].1.chunks.clone();
+        for key in &keys {
             let id = key.id();
-            if state.jobs().in_flight_any(&id) || store.exists(&id).await? {
+            if seen.stored.contains(&id) || state.jobs().in_flight_any(&id) {
+                continue;
+            }
+            if seen.claimed.get(&id).is_some_and(|t| Instant::now() < *t) {
+                continue;
+            }
+            if store.exists(&id).await? {
+                seen.stored.insert(id);
                 continue;
             }
             if let Some(r) = claims::latest(store, &id).await?
                 && r.is_live(claims::now_ms())
             {
+                seen.claimed.insert(id, Instant::now() + recheck);
                 continue;
             }
             let Some(prepared) = prepare(state, key) else {

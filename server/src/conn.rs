@@ -100,6 +100,9 @@ pub(crate) async fn serve(
             },
             () = &mut shutdown => break,
         };
+        // As nginx's `tcp_nodelay on`: a response's last small segment is not held back by
+        // Nagle's algorithm until the peer acknowledges the ones before.
+        let _ = stream.set_nodelay(true);
         let builder = builder.clone();
         // The peer's address travels with each request (`ConnectInfo`), for the per-client
         // budgets of the admission policy.
@@ -315,7 +318,7 @@ impl<T: AsyncWrite + Unpin> ProblemIo<T> {
     }
 }
 
-impl<T: AsyncRead + Unpin> AsyncRead for ProblemIo<T> {
+impl<T: Transport> AsyncRead for ProblemIo<T> {
     fn poll_read(
         self: Pin<&mut Self>,
         cx: &mut Context<'_>,
@@ -325,7 +328,23 @@ impl<T: AsyncRead + Unpin> AsyncRead for ProblemIo<T> {
     }
 }
 
-impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
+/// A connection's transport: a TCP stream sends the bodies kept in memory files
+/// ([`crate::memfile`]) with `sendfile(2)`; other transports (tests' in-memory pipes) write
+/// everything.
+pub(crate) trait Transport: AsyncRead + AsyncWrite + Unpin {
+    /// The TCP stream, where there is one.
+    fn tcp(&self) -> Option<&tokio::net::TcpStream> {
+        None
+    }
+}
+
+impl Transport for tokio::net::TcpStream {
+    fn tcp(&self) -> Option<&tokio::net::TcpStream> {
+        Some(self)
+    }
+}
+
+impl<T: Transport> AsyncWrite for ProblemIo<T> {
     fn poll_write(
         self: Pin<&mut Self>,
         cx: &mut Context<'_>,
@@ -335,6 +354,11 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         // hyper offers the same bytes again until they are reported written.
         if this.pending.is_some() || this.start(buf) {
             return this.finish(cx);
+        }
+        if let Some(tcp) = this.inner.tcp()
+            && let Some(sent) = zero_copy::poll_send(tcp, cx, &[io::IoSlice::new(buf)])
+        {
+            return sent;
         }
         Pin::new(&mut this.inner).poll_write(cx, buf)
     }
@@ -348,6 +372,11 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         let first = bufs.iter().find(|b| !b.is_empty());
         if this.pending.is_some() || first.is_some_and(|b| this.start(b)) {
             return this.finish(cx);
+        }
+        if let Some(tcp) = this.inner.tcp()
+            && let Some(sent) = zero_copy::poll_send(tcp, cx, bufs)
+        {
+            return sent;
         }
         Pin::new(&mut this.inner).poll_write_vectored(cx, bufs)
     }
@@ -366,6 +395,84 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         let this = self.get_mut();
         ready!(this.drive(cx))?;
         Pin::new(&mut this.inner).poll_shutdown(cx)
+    }
+}
+
+/// Writes that send a memory file's bytes ([`crate::memfile`]) with `sendfile(2)`.
+mod zero_copy {
+    use std::io;
+    use std::task::{Context, Poll};
+
+    use tokio::io::Interest;
+    use tokio::net::TcpStream;
+
+    /// `None` when no buffer of `bufs` is in a memory file (then the caller writes them as
+    /// usual); else writes the buffers before the first that is (with `writev`), then as much of
+    /// that one as the socket takes (with `sendfile`), and reports the bytes written in all,
+    /// as a vectored write may.
+    pub(super) fn poll_send(
+        tcp: &TcpStream,
+        cx: &mut Context<'_>,
+        bufs: &[io::IoSlice<'_>],
+    ) -> Option<Poll<io::Result<usize>>> {
+        let (at, file) = bufs
+            .iter()
+            .enumerate()
+            .find_map(|(i, b)| crate::memfile::find(b.as_ptr(), b.len()).map(|f| (i, f)))?;
+        Some(loop {
+            match tcp.poll_write_ready(cx) {
+                Poll::Pending => break Poll::Pending,
+                Poll::Ready(Err(e)) => break Poll::Ready(Err(e)),
+                Poll::Ready(Ok(())) => {}
+            }
+            match tcp.try_io(Interest::WRITABLE, || send(tcp, &bufs[..at], file)) {
+                Ok(n) => break Poll::Ready(Ok(n)),
+                // Not ready after all: the readiness is cleared, and polled again.
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => continue,
+                Err(e) => break Poll::Ready(Err(e)),
+            }
+        })
+    }
+
+    /// One attempt: `before` with `sendmsg`, then `file` (descriptor, offset, length) with
+    /// `sendfile`. `WouldBlock` only when nothing was written.
+    fn send(
+        tcp: &TcpStream,
+        before: &[io::IoSlice<'_>],
+        file: (i32, u64, usize),
+    ) -> io::Result<usize> {
+        use std::os::fd::AsRawFd;
+        let sock = tcp.as_raw_fd();
+        let head: usize = before.iter().map(|b| b.len()).sum();
+        let mut written = 0;
+        if head > 0 {
+            // SAFETY: an all-zero msghdr is a valid empty one.
+            let mut msg: libc::msghdr = unsafe { std::mem::zeroed() };
+            // `IoSlice` is ABI-compatible with `iovec`; at most IOV_MAX (1024 on Linux) of them.
+            msg.msg_iov = before.as_ptr().cast::<libc::iovec>().cast_mut();
+            msg.msg_iovlen = before.len().min(1024) as _;
+            // MSG_MORE: the head waits for the body, so that both leave in the same segments
+            // (not a small one that Nagle's algorithm holds until the peer's delayed ACK).
+            // SAFETY: `msg` points at slices that live for the call.
+            let w = unsafe { libc::sendmsg(sock, &msg, libc::MSG_MORE | libc::MSG_NOSIGNAL) };
+            if w < 0 {
+                return Err(io::Error::last_os_error());
+            }
+            written = w as usize;
+            if written < head {
+                return Ok(written);
+            }
+        }
+        let (fd, offset, len) = file;
+        let mut off = offset as libc::off_t;
+        // SAFETY: both descriptors are open (the memory file's while its bytes are being
+        // written), and `off` is a valid pointer.
+        let sent = unsafe { libc::sendfile(sock, fd, &mut off, len) };
+        if sent < 0 {
+            let e = io::Error::last_os_error();
+            return if written > 0 { Ok(written) } else { Err(e) };
+        }
+        Ok(written + sent as usize)
     }
 }
 

@@ -1196,35 +1196,55 @@ async fn compute_chunked(
     }
     let ids: Vec<TableId> = keys.iter().map(|k| k.id()).collect();
     let total: usize = keys.iter().map(|k| k.wavelengths_nm.len()).sum();
-    loop {
+    // Chunks found stored stay so until the assembly removes them: each round looks only at
+    // the others, once a second or as soon as a computation here finishes.
+    let mut stored = vec![false; ids.len()];
+    // Rounds in which a chunk found stored could not be read back (removed as corrupt, or the
+    // store unreadable): the chunk is looked for again and computed again if need be.
+    let mut read_back_failures = 0;
+    let parts = loop {
         if job.cancel_requested() {
             crate::chunks::remove_plan(state, &prepared.id).await;
             return Some(Err(Failure::Cancelled(job.cancel_reason())));
         }
-        let mut done = 0;
-        for (id, k) in ids.iter().zip(&keys) {
-            if store.exists(id).await.unwrap_or(false) {
-                done += k.wavelengths_nm.len();
+        for (i, id) in ids.iter().enumerate() {
+            if !stored[i] && store.exists(id).await.unwrap_or(false) {
+                stored[i] = true;
             }
         }
+        let done: usize = keys
+            .iter()
+            .zip(&stored)
+            .filter(|(_, s)| **s)
+            .map(|(k, _)| k.wavelengths_nm.len())
+            .sum();
         job.set_progress(done as f64 / total.max(1) as f64);
         if done == total {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(250)).await;
-    }
-    let mut parts = Vec::with_capacity(ids.len());
-    for id in &ids {
-        match state.lookup_store(id).await {
-            Ok(Some(e)) => parts.push(e.table.clone()),
-            // A chunk removed (corrupt) or unreadable since: asking again starts over.
-            _ => {
-                return Some(Err(Failure::Internal(format!(
-                    "chunk {id} of a split table could not be read back"
-                ))));
+            let mut parts = Vec::with_capacity(ids.len());
+            for (i, id) in ids.iter().enumerate() {
+                match state.lookup_store(id).await {
+                    Ok(Some(e)) => parts.push(e.table.clone()),
+                    _ => stored[i] = false,
+                }
             }
+            if parts.len() == ids.len() {
+                break parts;
+            }
+            read_back_failures += 1;
+            if read_back_failures >= 3 {
+                return Some(Err(Failure::Internal(
+                    "chunks of a split table could not be read back".into(),
+                )));
+            }
+            // Written again, the plan is read again by every scout, which then looks for its
+            // chunks anew (they remember the chunks they found stored while the plan stands).
+            let _ = crate::chunks::write_plan(state, &prepared.id, &plan).await;
         }
-    }
+        tokio::select! {
+            _ = tokio::time::sleep(Duration::from_secs(1)) => {}
+            _ = state.jobs().finished() => {}
+        }
+    };
     let table = crate::chunks::assemble(&prepared.key, &parts);
     let bytes = match encode(&table, &EncodeOptions::default()) {
         Ok(b) => Bytes::from(b),

@@ -31,6 +31,7 @@ pub mod config;
 pub mod conn;
 pub mod jobs;
 pub mod lut_source;
+pub mod memfile;
 pub mod metrics;
 pub mod pools;
 pub mod problem;

@@ -165,6 +165,8 @@ pub async fn get(
     match render(&state, plan, entries).await {
         Ok(png) => {
             m.render_outcome("rendered");
+            // Kept in a memory file, the picture is sent by the kernel without a copy.
+            let png = crate::memfile::bytes(&png).unwrap_or(png);
             state.remember_picture(Arc::new(CachedPicture {
                 key,
                 png: png.clone(),
