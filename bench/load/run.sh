@@ -122,6 +122,15 @@ for _ in $(seq 100); do curl -fsS -o /dev/null "$NBASE/render.png" 2>/dev/null &
 
 OUT=$ROOT/bench/results/load-$(date -u +%Y-%m-%dT%H%M).txt
 LOAD_PIN=(taskset -c "$CLIENT_CPUS")
+TICK=$(getconf CLK_TCK)
+# CPU time (user + sys, clock ticks) of the processes given: fields 14 and 15 of /proc/<pid>/stat.
+cpu_ticks() {
+    local total=0 pid
+    for pid in "$@"; do
+        total=$((total + $(sed 's/^.*) //' "/proc/$pid/stat" | awk '{print $12 + $13}')))
+    done
+    echo "$total"
+}
 {
     echo "# bench/load/run.sh  $(date -u +%Y-%m-%dT%H:%M:%SZ)  $(nproc) CPUs  $(uname -r)"
     echo "# load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -142,8 +151,11 @@ LOAD_PIN=(taskset -c "$CLIENT_CPUS")
                       "glory-png $BASE$PICTURE" "nginx-png $NBASE/render.png"; do
             set -- $target
             echo "## round $round $1"
+            case $1 in glory-*) pids=$SPID ;; *) pids="$NPID $(ps -o pid= --ppid "$NPID")" ;; esac
+            t0=$(cpu_ticks $pids)
             "${LOAD_PIN[@]}" "$WRK" --latency -t"$WRK_THREADS" -c"$CONNECTIONS" -d"${WRK_DURATION}s" "$2" \
                 | sed -n '/Thread Stats/,$p'
+            echo "server_cpu_s: $(echo "scale=3; ($(cpu_ticks $pids) - $t0) / $TICK" | bc)"
         done
     done
     echo "# server metrics after the run"
@@ -153,24 +165,35 @@ LOAD_PIN=(taskset -c "$CLIENT_CPUS")
 # The rate of each round, each round's ratio to nginx, and the medians.
 python3 - "$OUT" <<'PY' | tee -a "$OUT"
 import re, statistics, sys
-rates = {}
+rates, per_cpu = {}, {}
 name = None
 for line in open(sys.argv[1]):
     m = re.match(r"## round (\d+) (\S+)", line)
     if m:
         name = (int(m.group(1)), m.group(2))
+    m = re.match(r"\s*(\d+) requests in ([\d.]+)s", line)
+    if m and name:
+        count = int(m.group(1))
     m = re.match(r"Requests/sec:\s+([\d.]+)", line)
     if m and name:
         rates[name] = float(m.group(1))
-print("# closed loop, requests/s by round: glory-lut nginx-lut ratio | glory-png nginx-png ratio")
-ratios = {"lut": [], "png": []}
+    m = re.match(r"server_cpu_s: ([\d.]+)", line)
+    if m and name and float(m.group(1)) > 0:
+        per_cpu[name] = count / float(m.group(1))
+print("# closed loop by round: requests/s (glory, nginx, ratio), then requests per CPU second of")
+print("# the server (glory, nginx, ratio), for the table (lut) and the picture (png)")
+ratios = {k: [] for k in ("lut", "png", "lut per CPU s", "png per CPU s")}
 for r in sorted({k[0] for k in rates}):
     row = []
     for t in ("lut", "png"):
         g, n = rates.get((r, "glory-" + t)), rates.get((r, "nginx-" + t))
+        gc, nc = per_cpu.get((r, "glory-" + t)), per_cpu.get((r, "nginx-" + t))
         if g and n:
             ratios[t].append(g / n)
-            row.append(f"{g:9.0f} {n:9.0f} {g / n:.3f}")
+            row.append(f"{t} {g:7.0f} {n:7.0f} {g / n:.3f}")
+        if gc and nc:
+            ratios[t + " per CPU s"].append(gc / nc)
+            row.append(f"{gc:7.0f} {nc:7.0f} {gc / nc:.3f}")
     print(f"round {r}: " + " | ".join(row))
 for t, v in ratios.items():
     if v:

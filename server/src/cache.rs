@@ -9,6 +9,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use axum::http::HeaderValue;
 use bytes::Bytes;
 use glory_format::{Table, TableId};
 use lru::LruCache;
@@ -49,9 +50,23 @@ pub struct CachedPicture {
     pub png: Bytes,
     /// The ids of the picture's tables, `id` or `id+id` (the `Glory-Tables` header).
     pub tables: String,
+    /// `ETag` and `Glory-Tables` of its responses, made once.
+    pub etag: Option<HeaderValue>,
+    pub tables_value: Option<HeaderValue>,
 }
 
 impl CachedPicture {
+    /// The picture `png` of key `key`, rendered from the tables `tables` (ids joined by `+`).
+    pub fn new(key: String, png: Bytes, tables: String) -> CachedPicture {
+        CachedPicture {
+            etag: HeaderValue::from_str(&format!("\"{key}\"")).ok(),
+            tables_value: HeaderValue::from_str(&tables).ok(),
+            key,
+            png,
+            tables,
+        }
+    }
+
     /// Approximate bytes held.
     pub fn weight(&self) -> usize {
         self.png.len() + self.key.len() + 256
@@ -62,7 +77,7 @@ impl CachedPicture {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 enum Key {
     Table(TableId),
-    Picture(String),
+    Picture(Arc<str>),
 }
 
 #[derive(Debug, Clone)]
@@ -89,7 +104,7 @@ pub struct MemoryCache {
     budget: usize,
     inner: Mutex<Inner>,
     /// Normalised `GET /v1/render.png` queries → the key of their picture.
-    queries: Mutex<LruCache<String, String>>,
+    queries: Mutex<LruCache<String, Arc<str>>>,
 }
 
 struct Inner {
@@ -156,33 +171,48 @@ impl MemoryCache {
 
     /// The picture whose key is `key`, marked as most recently used.
     pub fn get_picture(&self, key: &str) -> Option<Arc<CachedPicture>> {
-        match self.lock().lru.get(&Key::Picture(key.to_owned())) {
+        self.picture(&Key::Picture(Arc::from(key)))
+    }
+
+    fn picture(&self, key: &Key) -> Option<Arc<CachedPicture>> {
+        match self.lock().lru.get(key) {
             Some(Entry::Picture(p)) => Some(p.clone()),
             _ => None,
         }
     }
 
-    /// The picture key a normalised picture query was last planned to.
-    pub fn picture_key_of(&self, query: &str) -> Option<String> {
-        self.queries
+    /// The picture key a normalised picture query was last planned to, and the picture if it is
+    /// kept (both marked as most recently used). Allocates nothing.
+    pub fn picture_of_query(&self, query: &str) -> Option<(Arc<str>, Option<Arc<CachedPicture>>)> {
+        let key = self
+            .queries
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .get(query)
-            .cloned()
+            .cloned()?;
+        let key = Key::Picture(key);
+        let picture = self.picture(&key);
+        let Key::Picture(key) = key else {
+            unreachable!("made a picture key above")
+        };
+        Some((key, picture))
     }
 
     /// Remembers that the normalised picture query `query` plans to the picture `key` (the
     /// table ids and the renderer's version in the key do not change while the process runs).
-    pub fn remember_query(&self, query: String, key: String) {
+    pub fn remember_query(&self, query: String, key: &str) {
         self.queries
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .put(query, key);
+            .put(query, Arc::from(key));
     }
 
     /// Keeps a picture, as [`MemoryCache::insert`] keeps a table.
     pub fn insert_picture(&self, picture: Arc<CachedPicture>) -> bool {
-        self.put(Key::Picture(picture.key.clone()), Entry::Picture(picture))
+        self.put(
+            Key::Picture(Arc::from(picture.key.as_str())),
+            Entry::Picture(picture),
+        )
     }
 
     fn put(&self, key: Key, entry: Entry) -> bool {
@@ -274,11 +304,11 @@ mod tests {
     fn pictures_share_the_budget_with_tables() {
         let a = entry(3);
         let pic = |k: &str| {
-            Arc::new(CachedPicture {
-                key: k.into(),
-                png: Bytes::from(vec![0u8; 1000]),
-                tables: String::new(),
-            })
+            Arc::new(CachedPicture::new(
+                k.into(),
+                Bytes::from(vec![0u8; 1000]),
+                String::new(),
+            ))
         };
         let budget = a.weight() + pic("p").weight();
         let cache = MemoryCache::new(budget);

@@ -26,15 +26,15 @@ pub const CONTENT_TYPE: &str = "application/openmetrics-text; version=1.0.0; cha
 #[derive(Clone, Debug, Hash, PartialEq, Eq, EncodeLabelSet)]
 pub struct RequestLabels {
     /// The route template (`/v1/luts/{id}`), or `unmatched`.
-    pub route: String,
-    pub method: String,
+    pub route: &'static str,
+    pub method: &'static str,
     pub status: u16,
 }
 
 /// Labels of a latency histogram.
 #[derive(Clone, Debug, Hash, PartialEq, Eq, EncodeLabelSet)]
 pub struct RouteLabels {
-    pub route: String,
+    pub route: &'static str,
 }
 
 /// Labels of a cache counter.
@@ -308,22 +308,34 @@ impl Metrics {
 /// Middleware: counts each request by route template, method and status, and observes its
 /// latency.
 pub async fn track(State(state): State<crate::AppState>, req: Request, next: Next) -> Response {
+    // The labels are the route table's own strings: nothing is allocated per request.
     let route = req
         .extensions()
         .get::<MatchedPath>()
-        .map_or("unmatched", |p| p.as_str())
-        .to_string();
+        .and_then(|p| {
+            crate::routes::ROUTES
+                .iter()
+                .map(|(path, _)| *path)
+                .find(|path| *path == p.as_str())
+        })
+        .unwrap_or("unmatched");
     let method = match req.method().as_str() {
-        m @ ("GET" | "HEAD" | "POST" | "PUT" | "DELETE" | "PATCH" | "OPTIONS" | "TRACE") => m,
+        "GET" => "GET",
+        "HEAD" => "HEAD",
+        "POST" => "POST",
+        "PUT" => "PUT",
+        "DELETE" => "DELETE",
+        "PATCH" => "PATCH",
+        "OPTIONS" => "OPTIONS",
+        "TRACE" => "TRACE",
         _ => "other",
-    }
-    .to_string();
+    };
     let start = Instant::now();
     let resp = next.run(req).await;
     let m = state.metrics();
     m.requests
         .get_or_create(&RequestLabels {
-            route: route.clone(),
+            route,
             method,
             status: resp.status().as_u16(),
         })

@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::body::Body;
-use axum::extract::{Extension, RawQuery, State};
+use axum::extract::{Request, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -45,46 +45,43 @@ pub const RENDER_FAILED: &str = "urn:glory:problem:render-failed";
 const MAX_RETRY_AFTER_S: u64 = 30;
 
 /// `GET /v1/render.png` (and `HEAD`).
-pub async fn get(
-    State(state): State<AppState>,
-    caller: Option<Extension<Caller>>,
-    headers: HeaderMap,
-    RawQuery(raw): RawQuery,
-) -> Response {
-    let m = state.metrics().clone();
-    let raw = raw.unwrap_or_default();
+pub async fn get(State(state): State<AppState>, req: Request) -> Response {
+    // The request itself, not extractors that copy its headers, caller and query: a cached
+    // picture is answered from them without an allocation of its own.
+    let headers = req.headers();
+    let m = state.metrics();
+    let raw = req.uri().query().unwrap_or_default();
     // A query seen before (its parameters in any order) is served before any planning: the
     // normalised query names the picture's key, and the key its bytes.
     // The query exactly as sent is tried first (a page or a client repeats its own spelling),
     // then its normalised form.
-    let exact = state.cache().picture_key_of(&raw);
+    let exact = state.cache().picture_of_query(raw);
     let normalised = if exact.is_some() {
         None
     } else {
-        normalised_query(&raw)
+        normalised_query(raw)
     };
-    if let Some(key) = exact.or_else(|| {
+    if let Some((key, picture)) = exact.or_else(|| {
         normalised
             .as_deref()
-            .and_then(|q| state.cache().picture_key_of(q))
+            .and_then(|q| state.cache().picture_of_query(q))
     }) {
-        let etag = format!("\"{key}\"");
-        if luts::if_none_match(&headers, &etag) {
+        if lists_key(headers, &key) {
             m.render_outcome("not_modified");
-            return not_modified(&etag, None);
+            return not_modified(&format!("\"{key}\""), None);
         }
-        if let Some(p) = state.cache().get_picture(&key) {
+        if let Some(p) = picture {
             m.render_outcome("cached");
-            return png_response(p.png.clone(), &etag, &p.tables);
+            return cached_png_response(&p);
         }
     }
     let refuse = |p: Problem| {
         m.render_outcome("refused");
         p.instance(PATH).into_response()
     };
-    let spec = match serde_urlencoded::from_str::<PictureSpec>(&raw) {
+    let spec = match serde_urlencoded::from_str::<PictureSpec>(raw) {
         Ok(spec) => spec,
-        Err(e) => return refuse(query_problem(&e, &raw)),
+        Err(e) => return refuse(query_problem(&e, raw)),
     };
     let plan = match picture::plan(&spec) {
         Ok(p) => p,
@@ -116,22 +113,26 @@ pub async fn get(
     let etag = format!("\"{key}\"");
     if let Some(q) = normalised {
         if q != raw {
-            state.cache().remember_query(raw.clone(), key.clone());
+            state.cache().remember_query(raw.to_string(), &key);
         }
-        state.cache().remember_query(q, key.clone());
+        state.cache().remember_query(q, &key);
     }
 
     // Equal keys mean equal bytes: a matching tag needs no rendering.
-    if luts::if_none_match(&headers, &etag) {
+    if luts::if_none_match(headers, &etag) {
         m.render_outcome("not_modified");
         return not_modified(&etag, Some(&tables));
     }
     if let Some(p) = state.cache().get_picture(&key) {
         m.render_outcome("cached");
-        return png_response(p.png.clone(), &etag, &tables);
+        return cached_png_response(&p);
     }
 
-    let caller = caller.map_or_else(Caller::unknown, |Extension(c)| c);
+    let caller = req
+        .extensions()
+        .get::<Caller>()
+        .cloned()
+        .unwrap_or_else(Caller::unknown);
     // Every table is asked for before the answer: a picture whose tables are not ready starts
     // them all (the ring slice and the whole-sphere tables compute side by side), and its 503
     // names the first that is still computing.
@@ -167,12 +168,9 @@ pub async fn get(
             m.render_outcome("rendered");
             // Kept in a memory file, the picture is sent by the kernel without a copy.
             let png = crate::memfile::bytes(&png).unwrap_or(png);
-            state.remember_picture(Arc::new(CachedPicture {
-                key,
-                png: png.clone(),
-                tables: tables.clone(),
-            }));
-            png_response(png, &etag, &tables)
+            let picture = Arc::new(CachedPicture::new(key, png, tables));
+            state.remember_picture(picture.clone());
+            cached_png_response(&picture)
         }
         Err(p) => {
             m.render_outcome("failed");
@@ -380,11 +378,39 @@ fn set_picture_headers(h: &mut HeaderMap, etag: &str, tables: &str) {
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
 }
 
-fn png_response(png: Bytes, etag: &str, tables: &str) -> Response {
-    let mut resp = Response::new(Body::from(png));
+/// True when `If-None-Match` lists the tag `"key"` (weak or strong) or is `*`
+/// ([`luts::if_none_match`] without making the tag).
+fn lists_key(headers: &HeaderMap, key: &str) -> bool {
+    headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(str::trim)
+        .any(|t| {
+            t == "*"
+                || t.strip_prefix("W/")
+                    .unwrap_or(t)
+                    .strip_prefix('"')
+                    .and_then(|t| t.strip_suffix('"'))
+                    == Some(key)
+        })
+}
+
+/// The response of a kept picture: its bytes (not copied) and its header values made once.
+fn cached_png_response(p: &CachedPicture) -> Response {
+    let mut resp = Response::new(Body::from(p.png.clone()));
     let h = resp.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
-    set_picture_headers(h, etag, tables);
+    if let Some(v) = &p.etag {
+        h.insert(header::ETAG, v.clone());
+    }
+    if !p.tables.is_empty()
+        && let Some(v) = &p.tables_value
+    {
+        h.insert(TABLES_HEADER, v.clone());
+    }
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
     resp
 }
 
