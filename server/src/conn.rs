@@ -53,6 +53,7 @@ pub const MAX_URI_BYTES: usize = 8 << 10;
 pub(crate) async fn serve(
     listener: TcpListener,
     app: Router,
+    state: crate::AppState,
     header_read_timeout: Duration,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) {
@@ -106,14 +107,11 @@ pub(crate) async fn serve(
         let builder = builder.clone();
         // The peer's address travels with each request (`ConnectInfo`), for the per-client
         // budgets of the admission policy.
-        let service = TowerToHyperService::new(tower::ServiceExt::map_request(
-            app.clone(),
-            move |mut req: Request<hyper::body::Incoming>| {
-                req.extensions_mut()
-                    .insert(axum::extract::ConnectInfo(peer));
-                req
-            },
-        ));
+        let service = TowerToHyperService::new(Edge {
+            app: app.clone(),
+            state: state.clone(),
+            peer,
+        });
         let mut stop = stop_tx.subscribe();
         let open = open_rx.clone();
         tokio::spawn(async move {
@@ -141,11 +139,45 @@ pub(crate) async fn serve(
     open_tx.closed().await;
 }
 
+/// The service of one connection: a cached picture's plain `GET` is answered at once
+/// ([`crate::routes::render::answer_cached`]); every other request goes through the router, with
+/// the peer's address (`ConnectInfo`, for the per-client budgets of the admission policy).
+#[derive(Clone)]
+struct Edge {
+    app: Router,
+    state: crate::AppState,
+    peer: std::net::SocketAddr,
+}
+
+impl tower::Service<Request<hyper::body::Incoming>> for Edge {
+    type Response = Response;
+    type Error = std::convert::Infallible;
+    type Future = futures::future::Either<
+        std::future::Ready<Result<Response, std::convert::Infallible>>,
+        <Router as tower::Service<Request<hyper::body::Incoming>>>::Future,
+    >;
+
+    fn poll_ready(&mut self, _: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        // The router is always ready.
+        Poll::Ready(Ok(()))
+    }
+
+    fn call(&mut self, mut req: Request<hyper::body::Incoming>) -> Self::Future {
+        use futures::future::Either;
+        if let Some(resp) = crate::routes::render::answer_cached(&self.state, &req) {
+            return Either::Left(std::future::ready(Ok(resp)));
+        }
+        req.extensions_mut()
+            .insert(axum::extract::ConnectInfo(self.peer));
+        Either::Right(tower::Service::call(&mut self.app, req))
+    }
+}
+
 /// Middleware: a URI longer than [`MAX_URI_BYTES`] is a 414 problem, and a head of more than
 /// [`MAX_HEAD_BYTES`] a 431 problem, each with its limit. hyper stops reading a head once its
 /// buffer holds that much, but a longer one that arrives in one read gets through it.
 pub async fn limit_head(req: Request, next: Next) -> Response {
-    let uri = req.uri().path_and_query().map_or(0, |pq| pq.as_str().len());
+    let uri = uri_bytes(&req);
     if uri > MAX_URI_BYTES {
         let mut p = Problem::status(StatusCode::URI_TOO_LONG).detail(format!(
             "the URI is {uri} bytes long; this server reads URIs of up to {MAX_URI_BYTES} bytes"
@@ -154,22 +186,35 @@ pub async fn limit_head(req: Request, next: Next) -> Response {
         p.unit = Some("bytes".into());
         return closing(p);
     }
-    // The head as HTTP/1.1 writes it: `METHOD URI HTTP/1.1`, `name: value` lines, CRLFs.
-    let head = req.method().as_str().len()
-        + uri
-        + 12
-        + req
-            .headers()
-            .iter()
-            .map(|(k, v)| k.as_str().len() + v.len() + 4)
-            .sum::<usize>()
-        + 2;
+    let head = head_bytes(&req);
     if head > MAX_HEAD_BYTES {
         let mut p = head_too_large();
         p.detail = Some(format!("{} ({head} bytes)", p.detail.unwrap_or_default()));
         return closing(p);
     }
     next.run(req).await
+}
+
+fn uri_bytes<B>(req: &axum::http::Request<B>) -> usize {
+    req.uri().path_and_query().map_or(0, |pq| pq.as_str().len())
+}
+
+/// The head as HTTP/1.1 writes it: `METHOD URI HTTP/1.1`, `name: value` lines, CRLFs.
+fn head_bytes<B>(req: &axum::http::Request<B>) -> usize {
+    req.method().as_str().len()
+        + uri_bytes(req)
+        + 12
+        + req
+            .headers()
+            .iter()
+            .map(|(k, v)| k.as_str().len() + v.len() + 4)
+            .sum::<usize>()
+        + 2
+}
+
+/// Whether `req` is within the limits that [`limit_head`] enforces.
+pub(crate) fn head_within_limits<B>(req: &axum::http::Request<B>) -> bool {
+    uri_bytes(req) <= MAX_URI_BYTES && head_bytes(req) <= MAX_HEAD_BYTES
 }
 
 /// `p` as the last response of its connection, as hyper's own answers to a bad head are: a

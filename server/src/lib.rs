@@ -375,6 +375,7 @@ pub async fn serve_on(
     conn::serve(
         listener,
         app(state.clone()),
+        state.clone(),
         state.config().header_read_timeout(),
         shutdown,
     )

@@ -332,16 +332,30 @@ pub async fn track(State(state): State<crate::AppState>, req: Request, next: Nex
     };
     let start = Instant::now();
     let resp = next.run(req).await;
-    let m = state.metrics();
-    m.requests
-        .get_or_create(&RequestLabels {
-            route,
-            method,
-            status: resp.status().as_u16(),
-        })
-        .inc();
-    m.latency
-        .get_or_create(&RouteLabels { route })
-        .observe(start.elapsed().as_secs_f64());
+    state
+        .metrics()
+        .count_request(route, method, resp.status().as_u16(), start);
     resp
+}
+
+impl Metrics {
+    /// Counts one request of `route` and `method` answered with `status`, begun at `start`.
+    pub fn count_request(
+        &self,
+        route: &'static str,
+        method: &'static str,
+        status: u16,
+        start: Instant,
+    ) {
+        self.requests
+            .get_or_create(&RequestLabels {
+                route,
+                method,
+                status,
+            })
+            .inc();
+        self.latency
+            .get_or_create(&RouteLabels { route })
+            .observe(start.elapsed().as_secs_f64());
+    }
 }

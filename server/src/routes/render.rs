@@ -179,6 +179,48 @@ pub async fn get(State(state): State<AppState>, req: Request) -> Response {
     }
 }
 
+/// The answer to a plain `GET` of a picture query seen before and still kept, made before the
+/// router and its middleware (`crate::conn` asks first): the same bytes and headers as through
+/// them, the request counted in the same metrics, its `X-Request-Id` echoed or made. `None`
+/// (the request then goes the whole way) for anything else: another method or path, a
+/// conditional request, a configured CORS policy, a head over the limits, or when the
+/// per-request log lines are on (`info` for the request span), so that every behaviour of the
+/// middleware holds wherever it has something to do.
+pub(crate) fn answer_cached<B>(state: &AppState, req: &axum::http::Request<B>) -> Option<Response> {
+    if req.method() != axum::http::Method::GET || req.uri().path() != PATH {
+        return None;
+    }
+    let headers = req.headers();
+    if headers.contains_key(header::IF_NONE_MATCH)
+        || state
+            .config()
+            .cors_origins
+            .as_deref()
+            .is_some_and(|o| !o.trim().is_empty())
+        || tracing::enabled!(target: "glory_server", tracing::Level::INFO)
+        || tracing::enabled!(target: "tower_http::trace::on_response", tracing::Level::INFO)
+        || !crate::conn::head_within_limits(req)
+    {
+        return None;
+    }
+    let start = Instant::now();
+    let (_, picture) = state.cache().picture_of_query(req.uri().query()?)?;
+    let picture = picture?;
+    let mut resp = cached_png_response(&picture);
+    let id = match headers.get(REQUEST_ID) {
+        Some(v) => v.clone(),
+        None => HeaderValue::from_str(&uuid::Uuid::new_v4().to_string()).ok()?,
+    };
+    resp.headers_mut().insert(REQUEST_ID, id);
+    let m = state.metrics();
+    m.render_outcome("cached");
+    m.count_request(PATH, "GET", 200, start);
+    Some(resp)
+}
+
+/// The request id header (set or echoed by the middleware, `lib.rs`).
+const REQUEST_ID: &str = "x-request-id";
+
 /// Renders and encodes on a blocking thread, at most `--workers` at once; `entries` are the plan's
 /// tables in the order of [`PicturePlan::tables`].
 async fn render(
