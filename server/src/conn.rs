@@ -15,7 +15,13 @@
 //! hyper answers a request it cannot parse or that breaks the head limit (400, 431) itself,
 //! before any handler or middleware runs, with an empty body. [`ProblemIo`] sits between hyper
 //! and the socket and writes such an answer as an RFC 9457 problem instead, so that every error
-//! of the service has one shape.
+//! of the service has one shape. It also sends a body kept in a memory file
+//! ([`crate::memfile`]) with `sendfile(2)` instead of copying it into the socket.
+//!
+//! Each connection's service ([`Edge`]) first offers the request to
+//! [`crate::routes::render::answer_cached`], which answers a plain `GET` of a kept picture
+//! without the router and its middleware (BENCHMARKS.md §7.1); everything else goes through
+//! the router.
 
 use std::future::Future;
 use std::io;

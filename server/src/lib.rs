@@ -16,7 +16,8 @@
 //! budget → a computation on the bounded pool, shared by every identical request.
 //!
 //! Modules: [`config`] (flags and environment), [`conn`] (connections: the accept loop, the
-//! header-read timeout, the head limits), [`auth`] (the optional bearer token),
+//! header-read timeout, the head limits, the early answer of kept pictures), [`memfile`]
+//! (bodies the kernel sends without a copy), [`auth`] (the optional bearer token),
 //! [`problem`] (error bodies), [`store`], [`cache`], [`jobs`] (computations and their jobs),
 //! [`claims`] (which replica computes a table, and the job records in the store), [`chunks`]
 //! (big tables split into wavelength chunks over the replicas), [`metrics`], [`routes`] (one file

@@ -71,6 +71,7 @@ async fn real_pictures_decode_change_with_the_sun_and_come_from_the_cache() {
     );
     let etag = r.headers()["etag"].to_str().unwrap().to_string();
     assert_eq!(etag.len(), 66, "{etag}");
+    let tables = r.headers()["glory-tables"].clone();
     let a = r.bytes().await.unwrap();
     let (w, h, pixels_a) = decode_png(&a);
     assert_eq!((w, h), (64, 48));
@@ -113,6 +114,37 @@ async fn real_pictures_decode_change_with_the_sun_and_come_from_the_cache() {
     assert_eq!(
         metric(&m, "glory_render_requests_total{outcome=\"rendered\"}"),
         2.0
+    );
+
+    // The first spelling again, answered before the router and its middleware (conn.rs): the
+    // same bytes and headers, the request id echoed or made, and counted as any request.
+    const OK_GETS: &str =
+        "glory_http_requests_total{route=\"/v1/render.png\",method=\"GET\",status=\"200\"}";
+    let counted = metric(&m, OK_GETS);
+    for given in [Some("picture-1"), None] {
+        let mut req = http.get(format!("{base}/v1/render.png?{SMALL}&sun_elevation_deg=15"));
+        if let Some(id) = given {
+            req = req.header("x-request-id", id);
+        }
+        let r = req.send().await.unwrap();
+        assert_eq!(r.status(), 200);
+        let h = r.headers();
+        assert_eq!(h["etag"].to_str().unwrap(), etag);
+        assert_eq!(h["content-type"], "image/png");
+        assert_eq!(h["cache-control"], "public, max-age=31536000, immutable");
+        assert_eq!(h["glory-tables"], tables);
+        let id = h["x-request-id"].to_str().unwrap().to_string();
+        match given {
+            Some(g) => assert_eq!(id, g),
+            None => assert_eq!(id.len(), 36, "a UUID: {id}"),
+        }
+        assert_eq!(r.bytes().await.unwrap(), a);
+    }
+    let m = s.metrics().await;
+    assert_eq!(metric(&m, OK_GETS), counted + 2.0, "{m}");
+    assert_eq!(
+        metric(&m, "glory_render_requests_total{outcome=\"cached\"}"),
+        3.0
     );
 
     // If-None-Match → 304 with the tag, no body.
