@@ -183,9 +183,9 @@ pub async fn get(State(state): State<AppState>, req: Request) -> Response {
 /// router and its middleware (`crate::conn` asks first): the same bytes and headers as through
 /// them, the request counted in the same metrics, its `X-Request-Id` echoed or made. `None`
 /// (the request then goes the whole way) for anything else: another method or path, a
-/// conditional request, a configured CORS policy, a head over the limits, or when the
-/// per-request log lines are on (`info` for the request span), so that every behaviour of the
-/// middleware holds wherever it has something to do.
+/// conditional request, a configured CORS policy or a head over the limits, so that every
+/// behaviour of the middleware holds wherever it has something to do. The per-request log line
+/// is the trace layer's (`lib.rs`): the same span, target, message and fields.
 pub(crate) fn answer_cached<B>(state: &AppState, req: &axum::http::Request<B>) -> Option<Response> {
     if req.method() != axum::http::Method::GET || req.uri().path() != PATH {
         return None;
@@ -197,8 +197,6 @@ pub(crate) fn answer_cached<B>(state: &AppState, req: &axum::http::Request<B>) -
             .cors_origins
             .as_deref()
             .is_some_and(|o| !o.trim().is_empty())
-        || tracing::enabled!(target: "glory_server", tracing::Level::INFO)
-        || tracing::enabled!(target: "tower_http::trace::on_response", tracing::Level::INFO)
         || !crate::conn::head_within_limits(req)
     {
         return None;
@@ -211,6 +209,14 @@ pub(crate) fn answer_cached<B>(state: &AppState, req: &axum::http::Request<B>) -
         Some(v) => v.clone(),
         None => HeaderValue::from_str(&uuid::Uuid::new_v4().to_string()).ok()?,
     };
+    if tracing::enabled!(target: "tower_http::trace::on_response", tracing::Level::INFO) {
+        let span = tracing::info_span!(target: "glory_server", "request",
+            request_id = %id.to_str().unwrap_or(""), method = "GET", path = PATH);
+        let _entered = span.enter();
+        tracing::info!(target: "tower_http::trace::on_response",
+            latency = %format_args!("{} ms", start.elapsed().as_millis()), status = 200,
+            "finished processing request");
+    }
     resp.headers_mut().insert(REQUEST_ID, id);
     let m = state.metrics();
     m.render_outcome("cached");
