@@ -176,10 +176,12 @@ mod tests {
     #[test]
     fn a_memory_file_holds_the_bytes_and_is_found_by_address() {
         let data: Vec<u8> = (0..100_000u32).map(|i| (i * 7 % 251) as u8).collect();
-        let Some(b) = bytes(&data) else {
-            assert!(!cfg!(target_os = "linux"), "Linux makes memory files");
+        let made = bytes(&data);
+        if !cfg!(target_os = "linux") {
+            assert!(made.is_none());
             return;
-        };
+        }
+        let b = made.expect("Linux makes memory files");
         assert_eq!(&b[..], &data[..]);
         let tail = b.slice(40_000..);
         let (fd, offset, n) = find(tail.as_ptr(), tail.len() + 10).unwrap();
