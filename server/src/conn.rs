@@ -15,7 +15,13 @@
 //! hyper answers a request it cannot parse or that breaks the head limit (400, 431) itself,
 //! before any handler or middleware runs, with an empty body. [`ProblemIo`] sits between hyper
 //! and the socket and writes such an answer as an RFC 9457 problem instead, so that every error
-//! of the service has one shape.
+//! of the service has one shape. It also sends a body kept in a memory file
+//! ([`crate::memfile`]) with `sendfile(2)` instead of copying it into the socket.
+//!
+//! Each connection's service ([`Edge`]) first offers the request to
+//! [`crate::routes::render::answer_cached`], which answers a plain `GET` of a kept picture
+//! without the router and its middleware (BENCHMARKS.md §7.1); everything else goes through
+//! the router.
 
 use std::future::Future;
 use std::io;
@@ -53,6 +59,7 @@ pub const MAX_URI_BYTES: usize = 8 << 10;
 pub(crate) async fn serve(
     listener: TcpListener,
     app: Router,
+    state: crate::AppState,
     header_read_timeout: Duration,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) {
@@ -100,17 +107,17 @@ pub(crate) async fn serve(
             },
             () = &mut shutdown => break,
         };
+        // As nginx's `tcp_nodelay on`: a response's last small segment is not held back by
+        // Nagle's algorithm until the peer acknowledges the ones before.
+        let _ = stream.set_nodelay(true);
         let builder = builder.clone();
         // The peer's address travels with each request (`ConnectInfo`), for the per-client
         // budgets of the admission policy.
-        let service = TowerToHyperService::new(tower::ServiceExt::map_request(
-            app.clone(),
-            move |mut req: Request<hyper::body::Incoming>| {
-                req.extensions_mut()
-                    .insert(axum::extract::ConnectInfo(peer));
-                req
-            },
-        ));
+        let service = TowerToHyperService::new(Edge {
+            app: app.clone(),
+            state: state.clone(),
+            peer,
+        });
         let mut stop = stop_tx.subscribe();
         let open = open_rx.clone();
         tokio::spawn(async move {
@@ -138,11 +145,45 @@ pub(crate) async fn serve(
     open_tx.closed().await;
 }
 
+/// The service of one connection: a cached picture's plain `GET` is answered at once
+/// ([`crate::routes::render::answer_cached`]); every other request goes through the router, with
+/// the peer's address (`ConnectInfo`, for the per-client budgets of the admission policy).
+#[derive(Clone)]
+struct Edge {
+    app: Router,
+    state: crate::AppState,
+    peer: std::net::SocketAddr,
+}
+
+impl tower::Service<Request<hyper::body::Incoming>> for Edge {
+    type Response = Response;
+    type Error = std::convert::Infallible;
+    type Future = futures::future::Either<
+        std::future::Ready<Result<Response, std::convert::Infallible>>,
+        <Router as tower::Service<Request<hyper::body::Incoming>>>::Future,
+    >;
+
+    fn poll_ready(&mut self, _: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        // The router is always ready.
+        Poll::Ready(Ok(()))
+    }
+
+    fn call(&mut self, mut req: Request<hyper::body::Incoming>) -> Self::Future {
+        use futures::future::Either;
+        if let Some(resp) = crate::routes::render::answer_cached(&self.state, &req) {
+            return Either::Left(std::future::ready(Ok(resp)));
+        }
+        req.extensions_mut()
+            .insert(axum::extract::ConnectInfo(self.peer));
+        Either::Right(tower::Service::call(&mut self.app, req))
+    }
+}
+
 /// Middleware: a URI longer than [`MAX_URI_BYTES`] is a 414 problem, and a head of more than
 /// [`MAX_HEAD_BYTES`] a 431 problem, each with its limit. hyper stops reading a head once its
 /// buffer holds that much, but a longer one that arrives in one read gets through it.
 pub async fn limit_head(req: Request, next: Next) -> Response {
-    let uri = req.uri().path_and_query().map_or(0, |pq| pq.as_str().len());
+    let uri = uri_bytes(&req);
     if uri > MAX_URI_BYTES {
         let mut p = Problem::status(StatusCode::URI_TOO_LONG).detail(format!(
             "the URI is {uri} bytes long; this server reads URIs of up to {MAX_URI_BYTES} bytes"
@@ -151,22 +192,35 @@ pub async fn limit_head(req: Request, next: Next) -> Response {
         p.unit = Some("bytes".into());
         return closing(p);
     }
-    // The head as HTTP/1.1 writes it: `METHOD URI HTTP/1.1`, `name: value` lines, CRLFs.
-    let head = req.method().as_str().len()
-        + uri
-        + 12
-        + req
-            .headers()
-            .iter()
-            .map(|(k, v)| k.as_str().len() + v.len() + 4)
-            .sum::<usize>()
-        + 2;
+    let head = head_bytes(&req);
     if head > MAX_HEAD_BYTES {
         let mut p = head_too_large();
         p.detail = Some(format!("{} ({head} bytes)", p.detail.unwrap_or_default()));
         return closing(p);
     }
     next.run(req).await
+}
+
+fn uri_bytes<B>(req: &axum::http::Request<B>) -> usize {
+    req.uri().path_and_query().map_or(0, |pq| pq.as_str().len())
+}
+
+/// The head as HTTP/1.1 writes it: `METHOD URI HTTP/1.1`, `name: value` lines, CRLFs.
+fn head_bytes<B>(req: &axum::http::Request<B>) -> usize {
+    req.method().as_str().len()
+        + uri_bytes(req)
+        + 12
+        + req
+            .headers()
+            .iter()
+            .map(|(k, v)| k.as_str().len() + v.len() + 4)
+            .sum::<usize>()
+        + 2
+}
+
+/// Whether `req` is within the limits that [`limit_head`] enforces.
+pub(crate) fn head_within_limits<B>(req: &axum::http::Request<B>) -> bool {
+    uri_bytes(req) <= MAX_URI_BYTES && head_bytes(req) <= MAX_HEAD_BYTES
 }
 
 /// `p` as the last response of its connection, as hyper's own answers to a bad head are: a
@@ -315,7 +369,7 @@ impl<T: AsyncWrite + Unpin> ProblemIo<T> {
     }
 }
 
-impl<T: AsyncRead + Unpin> AsyncRead for ProblemIo<T> {
+impl<T: Transport> AsyncRead for ProblemIo<T> {
     fn poll_read(
         self: Pin<&mut Self>,
         cx: &mut Context<'_>,
@@ -325,7 +379,23 @@ impl<T: AsyncRead + Unpin> AsyncRead for ProblemIo<T> {
     }
 }
 
-impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
+/// A connection's transport: a TCP stream sends the bodies kept in memory files
+/// ([`crate::memfile`]) with `sendfile(2)`; other transports (tests' in-memory pipes) write
+/// everything.
+pub(crate) trait Transport: AsyncRead + AsyncWrite + Unpin {
+    /// The TCP stream, where there is one.
+    fn tcp(&self) -> Option<&tokio::net::TcpStream> {
+        None
+    }
+}
+
+impl Transport for tokio::net::TcpStream {
+    fn tcp(&self) -> Option<&tokio::net::TcpStream> {
+        Some(self)
+    }
+}
+
+impl<T: Transport> AsyncWrite for ProblemIo<T> {
     fn poll_write(
         self: Pin<&mut Self>,
         cx: &mut Context<'_>,
@@ -335,6 +405,11 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         // hyper offers the same bytes again until they are reported written.
         if this.pending.is_some() || this.start(buf) {
             return this.finish(cx);
+        }
+        if let Some(tcp) = this.inner.tcp()
+            && let Some(sent) = zero_copy::poll_send(tcp, cx, &[io::IoSlice::new(buf)])
+        {
+            return sent;
         }
         Pin::new(&mut this.inner).poll_write(cx, buf)
     }
@@ -348,6 +423,11 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         let first = bufs.iter().find(|b| !b.is_empty());
         if this.pending.is_some() || first.is_some_and(|b| this.start(b)) {
             return this.finish(cx);
+        }
+        if let Some(tcp) = this.inner.tcp()
+            && let Some(sent) = zero_copy::poll_send(tcp, cx, bufs)
+        {
+            return sent;
         }
         Pin::new(&mut this.inner).poll_write_vectored(cx, bufs)
     }
@@ -366,6 +446,84 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for ProblemIo<T> {
         let this = self.get_mut();
         ready!(this.drive(cx))?;
         Pin::new(&mut this.inner).poll_shutdown(cx)
+    }
+}
+
+/// Writes that send a memory file's bytes ([`crate::memfile`]) with `sendfile(2)`.
+mod zero_copy {
+    use std::io;
+    use std::task::{Context, Poll};
+
+    use tokio::io::Interest;
+    use tokio::net::TcpStream;
+
+    /// `None` when no buffer of `bufs` is in a memory file (then the caller writes them as
+    /// usual); else writes the buffers before the first that is (with `writev`), then as much of
+    /// that one as the socket takes (with `sendfile`), and reports the bytes written in all,
+    /// as a vectored write may.
+    pub(super) fn poll_send(
+        tcp: &TcpStream,
+        cx: &mut Context<'_>,
+        bufs: &[io::IoSlice<'_>],
+    ) -> Option<Poll<io::Result<usize>>> {
+        let (at, file) = bufs
+            .iter()
+            .enumerate()
+            .find_map(|(i, b)| crate::memfile::find(b.as_ptr(), b.len()).map(|f| (i, f)))?;
+        Some(loop {
+            match tcp.poll_write_ready(cx) {
+                Poll::Pending => break Poll::Pending,
+                Poll::Ready(Err(e)) => break Poll::Ready(Err(e)),
+                Poll::Ready(Ok(())) => {}
+            }
+            match tcp.try_io(Interest::WRITABLE, || send(tcp, &bufs[..at], file)) {
+                Ok(n) => break Poll::Ready(Ok(n)),
+                // Not ready after all: the readiness is cleared, and polled again.
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => continue,
+                Err(e) => break Poll::Ready(Err(e)),
+            }
+        })
+    }
+
+    /// One attempt: `before` with `sendmsg`, then `file` (descriptor, offset, length) with
+    /// `sendfile`. `WouldBlock` only when nothing was written.
+    fn send(
+        tcp: &TcpStream,
+        before: &[io::IoSlice<'_>],
+        file: (i32, u64, usize),
+    ) -> io::Result<usize> {
+        use std::os::fd::AsRawFd;
+        let sock = tcp.as_raw_fd();
+        let head: usize = before.iter().map(|b| b.len()).sum();
+        let mut written = 0;
+        if head > 0 {
+            // SAFETY: an all-zero msghdr is a valid empty one.
+            let mut msg: libc::msghdr = unsafe { std::mem::zeroed() };
+            // `IoSlice` is ABI-compatible with `iovec`; at most IOV_MAX (1024 on Linux) of them.
+            msg.msg_iov = before.as_ptr().cast::<libc::iovec>().cast_mut();
+            msg.msg_iovlen = before.len().min(1024) as _;
+            // MSG_MORE: the head waits for the body, so that both leave in the same segments
+            // (not a small one that Nagle's algorithm holds until the peer's delayed ACK).
+            // SAFETY: `msg` points at slices that live for the call.
+            let w = unsafe { libc::sendmsg(sock, &msg, libc::MSG_MORE | libc::MSG_NOSIGNAL) };
+            if w < 0 {
+                return Err(io::Error::last_os_error());
+            }
+            written = w as usize;
+            if written < head {
+                return Ok(written);
+            }
+        }
+        let (fd, offset, len) = file;
+        let mut off = offset as libc::off_t;
+        // SAFETY: both descriptors are open (the memory file's while its bytes are being
+        // written), and `off` is a valid pointer.
+        let sent = unsafe { libc::sendfile(sock, fd, &mut off, len) };
+        if sent < 0 {
+            let e = io::Error::last_os_error();
+            return if written > 0 { Ok(written) } else { Err(e) };
+        }
+        Ok(written + sent as usize)
     }
 }
 

@@ -113,11 +113,12 @@ pub async fn get(
         return match render::render(&state, plan, entries).await {
             Ok(png) => {
                 m.render_outcome("rendered");
-                state.remember_picture(Arc::new(CachedPicture {
+                let png = crate::memfile::bytes(&png).unwrap_or(png);
+                state.remember_picture(Arc::new(CachedPicture::new(
                     key,
-                    png: png.clone(),
-                    tables: tables.clone(),
-                }));
+                    png.clone(),
+                    tables.clone(),
+                )));
                 exact(render::png_response(png, &etag, &tables))
             }
             Err(p) => refuse(p),
