@@ -47,7 +47,7 @@ pub mod table;
 pub use body::{BODY_FIELDS, BodyError, key_body, parse_json};
 pub use distribution::{parse_distribution, truncated};
 pub use field_error::FieldError;
-pub use number::{short, short_numbers};
+pub use number::{estimate, short, short_numbers};
 pub use table::{
     DEFAULT_TEMPERATURE_C, StrOr, TAIL_SHARE, TablePlan, TableSpec, build, parse_complex, prepare,
     prepare_key, to_format,

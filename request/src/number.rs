@@ -17,6 +17,16 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// An estimate (seconds, bytes) in a message: rounded to three significant digits, then
+/// [`short`], so that `4140931697.7057605` reads `4140000000` and `766.2345` reads `766`. An
+/// estimate's later digits are noise; a limit or a value the caller sent is printed by [`short`].
+pub fn estimate(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return short(x);
+    }
+    short(format!("{x:.2e}").parse::<f64>().unwrap_or(x))
+}
+
 /// Longest run of digits (and one decimal point) that [`short_numbers`] leaves as it is: no
 /// shortest round-trip form in plain notation is longer unless its magnitude is extreme.
 const LONGEST_PLAIN: usize = 24;
@@ -72,6 +82,16 @@ fn is_word(c: u8) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn estimates_keep_three_significant_digits() {
+        assert_eq!(estimate(4140931697.7057605), "4140000000");
+        assert_eq!(estimate(766.2345), "766");
+        assert_eq!(estimate(0.012345), "0.0123");
+        assert_eq!(estimate(2.5e20), "2.5e20");
+        assert_eq!(estimate(0.0), "0");
+        assert_eq!(estimate(f64::INFINITY), "inf");
+    }
 
     #[test]
     fn short_forms() {

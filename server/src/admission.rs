@@ -220,7 +220,7 @@ impl Admission {
                     return Err(needs_token(format!(
                         "{what} is not cached and is estimated at {} s; without a bearer \
                          token this server computes only tables estimated at most {} s",
-                        glory_request::short(seconds),
+                        glory_request::estimate(seconds),
                         glory_request::short(config.preview_seconds)
                     ))
                     .estimate(seconds, config.preview_seconds, "seconds"));
@@ -242,7 +242,7 @@ impl Admission {
             )
             .detail(format!(
                 "estimated peak {} bytes, limit {} bytes; ask for fewer wavelengths or angles",
-                glory_request::short(peak_bytes),
+                glory_request::estimate(peak_bytes),
                 glory_request::short(budget)
             ))
             .pointer("")
@@ -299,7 +299,7 @@ impl Admission {
             .detail(format!(
                 "{what} is estimated at {} s of computation; this client may start {} s \
                  per {} s and has {} s left; retry after {} s",
-                glory_request::short(seconds),
+                glory_request::estimate(seconds),
                 glory_request::short(capacity),
                 glory_request::short(window),
                 glory_request::short(level.max(0.0).floor()),

@@ -295,6 +295,7 @@ impl Families {
 }
 
 /// Where a family stands for a request.
+#[allow(clippy::large_enum_variant)] // a refusal is the answer; one is built per request.
 pub enum FamilyState {
     /// Built: the manifest.
     Ready(Bytes),

@@ -231,7 +231,7 @@ pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, Compu
             }
             format!(
                 "van-de-hulst is estimated at {} s, over the preview's {} s",
-                glory_request::short(seconds),
+                glory_request::estimate(seconds),
                 glory_request::short(max_seconds)
             )
         }
@@ -261,7 +261,7 @@ pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, Compu
                 "no approximate preview within {} s: {vdh_refusal}; the exact engine at {n}                  wavelengths and tolerance {} is estimated at {} s",
                 glory_request::short(max_seconds),
                 glory_request::short(coarse.tolerance),
-                glory_request::short(seconds)
+                glory_request::estimate(seconds)
             ),
             pointer: Some(String::new()),
         });

@@ -145,7 +145,7 @@ pub async fn get(State(state): State<AppState>, req: Request) -> Response {
                 // A picture refused for want of the token (or in public mode) may still be
                 // previewed.
                 if matches!(p.status, 401 | 403) {
-                    p.preview = Some(preview_url(&raw));
+                    p.preview = Some(preview_url(raw));
                 }
                 return refuse(p);
             }
@@ -167,7 +167,7 @@ pub async fn get(State(state): State<AppState>, req: Request) -> Response {
     }
     if let Some(job) = computing {
         m.render_outcome("computing");
-        return computing_response(&job, &raw);
+        return computing_response(&job, raw);
     }
 
     match render(&state, plan, entries).await {
