@@ -7,7 +7,10 @@
 //! - a **header-read timeout** (`--header-read-timeout-s`): a client that has not sent a whole
 //!   request head within it is disconnected, whether it sent half a request line, nothing at
 //!   all, or sits idle on a kept-alive connection. Without it every such client held a
-//!   connection (and its task and buffer) for as long as it liked;
+//!   connection (and its task and buffer) for as long as it liked. hyper times HTTP/1.1 heads
+//!   only; a connection of either protocol that answers nothing and has begun no request within
+//!   the same time ([`Activity`]) is shut down gracefully too, so that an HTTP/2 peer that
+//!   answers pings but never sends a request (or stops sending them) does not hold it either;
 //! - a **head limit**: the request line and header fields in at most [`MAX_HEAD_BYTES`] and
 //!   [`MAX_HEADERS`] fields (431 beyond, from hyper or [`limit_head`]), and a URI of at most
 //!   [`MAX_URI_BYTES`] (414, from [`limit_head`]).
@@ -27,8 +30,9 @@ use std::future::Future;
 use std::io;
 use std::pin::{Pin, pin};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::task::{Context, Poll, ready};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use axum::Router;
 use axum::extract::Request;
@@ -71,7 +75,8 @@ pub(crate) async fn serve(
         .max_buf_size(MAX_HEAD_BYTES)
         .max_headers(MAX_HEADERS);
     // HTTP/2 (h2c with prior knowledge) has no header-read timeout in hyper: a peer that stops
-    // answering pings within the same time is dropped instead.
+    // answering pings within the same time is dropped, and one that answers them but sends no
+    // request is shut down by the idle watch below.
     builder
         .http2()
         .timer(TokioTimer::new())
@@ -113,10 +118,12 @@ pub(crate) async fn serve(
         let builder = builder.clone();
         // The peer's address travels with each request (`ConnectInfo`), for the per-client
         // budgets of the admission policy.
+        let activity = Arc::new(Activity::new());
         let service = TowerToHyperService::new(Edge {
             app: app.clone(),
             state: state.clone(),
             peer,
+            activity: activity.clone(),
         });
         let mut stop = stop_tx.subscribe();
         let open = open_rx.clone();
@@ -127,6 +134,10 @@ pub(crate) async fn serve(
                 ended = conn.as_mut() => ended,
                 // The only change sent is the one to stop.
                 _ = stop.changed() => {
+                    conn.as_mut().graceful_shutdown();
+                    conn.await
+                }
+                () = activity.idle(header_read_timeout) => {
                     conn.as_mut().graceful_shutdown();
                     conn.await
                 }
@@ -153,6 +164,82 @@ struct Edge {
     app: Router,
     state: crate::AppState,
     peer: std::net::SocketAddr,
+    activity: Arc<Activity>,
+}
+
+/// The requests of one connection: how many it is answering, and when it last began or finished
+/// one (milliseconds since it opened).
+struct Activity {
+    opened: Instant,
+    answering: AtomicUsize,
+    last_ms: AtomicU64,
+}
+
+impl Activity {
+    fn new() -> Activity {
+        Activity {
+            opened: Instant::now(),
+            answering: AtomicUsize::new(0),
+            last_ms: AtomicU64::new(0),
+        }
+    }
+
+    fn now_ms(&self) -> u64 {
+        u64::try_from(self.opened.elapsed().as_millis()).unwrap_or(u64::MAX)
+    }
+
+    /// A request begins; the guard ends it when its response is made (or dropped).
+    fn begin(self: &Arc<Self>) -> Answering {
+        self.answering.fetch_add(1, Ordering::AcqRel);
+        self.last_ms.store(self.now_ms(), Ordering::Release);
+        Answering(self.clone())
+    }
+
+    /// Resolves once the connection has answered nothing and begun nothing for `limit`.
+    async fn idle(&self, limit: Duration) {
+        let limit_ms = u64::try_from(limit.as_millis()).unwrap_or(u64::MAX).max(1);
+        loop {
+            let quiet = self
+                .now_ms()
+                .saturating_sub(self.last_ms.load(Ordering::Acquire));
+            if self.answering.load(Ordering::Acquire) == 0 && quiet >= limit_ms {
+                return;
+            }
+            let wait = limit_ms.saturating_sub(quiet).max(limit_ms / 4).max(10);
+            tokio::time::sleep(Duration::from_millis(wait)).await;
+        }
+    }
+}
+
+/// A request being answered ([`Activity::begin`]).
+struct Answering(Arc<Activity>);
+
+impl Drop for Answering {
+    fn drop(&mut self) {
+        let a = &self.0;
+        a.last_ms.store(a.now_ms(), Ordering::Release);
+        a.answering.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+pin_project_lite::pin_project! {
+    /// The router's answer to a request, holding the connection's [`Answering`] until it is made.
+    struct Answer<F> {
+        #[pin]
+        inner: F,
+        answering: Option<Answering>,
+    }
+}
+
+impl<F: Future> Future for Answer<F> {
+    type Output = F::Output;
+
+    fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<F::Output> {
+        let this = self.project();
+        let out = ready!(this.inner.poll(cx));
+        this.answering.take();
+        Poll::Ready(out)
+    }
 }
 
 impl tower::Service<Request<hyper::body::Incoming>> for Edge {
@@ -160,7 +247,7 @@ impl tower::Service<Request<hyper::body::Incoming>> for Edge {
     type Error = std::convert::Infallible;
     type Future = futures::future::Either<
         std::future::Ready<Result<Response, std::convert::Infallible>>,
-        <Router as tower::Service<Request<hyper::body::Incoming>>>::Future,
+        Answer<<Router as tower::Service<Request<hyper::body::Incoming>>>::Future>,
     >;
 
     fn poll_ready(&mut self, _: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
@@ -170,12 +257,16 @@ impl tower::Service<Request<hyper::body::Incoming>> for Edge {
 
     fn call(&mut self, mut req: Request<hyper::body::Incoming>) -> Self::Future {
         use futures::future::Either;
+        let answering = self.activity.begin();
         if let Some(resp) = crate::routes::render::answer_cached(&self.state, &req) {
             return Either::Left(std::future::ready(Ok(resp)));
         }
         req.extensions_mut()
             .insert(axum::extract::ConnectInfo(self.peer));
-        Either::Right(tower::Service::call(&mut self.app, req))
+        Either::Right(Answer {
+            inner: tower::Service::call(&mut self.app, req),
+            answering: Some(answering),
+        })
     }
 }
 

@@ -258,7 +258,8 @@ pub fn preview_of(p: &TablePlan, max_seconds: f64) -> Result<PreviewTable, Compu
     if seconds.is_nan() || seconds > max_seconds {
         return Err(ComputeError {
             message: format!(
-                "no approximate preview within {} s: {vdh_refusal}; the exact engine at {n}                  wavelengths and tolerance {} is estimated at {} s",
+                "no approximate preview within {} s: {vdh_refusal}; the exact engine at {n} \
+                 wavelengths and tolerance {} is estimated at {} s",
                 glory_request::short(max_seconds),
                 glory_request::short(coarse.tolerance),
                 glory_request::estimate(seconds)

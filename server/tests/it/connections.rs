@@ -1,6 +1,6 @@
 //! Connections over raw TCP: a request head over the limits is a problem that states the limit,
 //! a request hyper cannot parse is a problem too, and a client that stops sending its request
-//! head is disconnected within the header-read timeout.
+//! head is disconnected within the header-read timeout, and so is an HTTP/2 peer that sends none.
 
 use std::time::{Duration, Instant};
 
@@ -137,5 +137,75 @@ async fn a_client_that_stops_sending_its_request_head_is_disconnected_within_the
         took >= Duration::from_millis(900) && took < Duration::from_secs(4),
         "{took:?}"
     );
+    s.stop().await;
+}
+
+/// Reads one HTTP/2 frame (RFC 9113 §4.1): its type, flags and payload.
+async fn read_frame(c: &mut TcpStream) -> std::io::Result<(u8, u8, Vec<u8>)> {
+    let mut head = [0u8; 9];
+    c.read_exact(&mut head).await?;
+    let len = u32::from_be_bytes([0, head[0], head[1], head[2]]) as usize;
+    let mut payload = vec![0u8; len];
+    c.read_exact(&mut payload).await?;
+    Ok((head[3], head[4], payload))
+}
+
+/// An HTTP/2 frame on stream 0.
+fn frame(kind: u8, flags: u8, payload: &[u8]) -> Vec<u8> {
+    let len = (payload.len() as u32).to_be_bytes();
+    let mut f = vec![len[1], len[2], len[3], kind, flags, 0, 0, 0, 0];
+    f.extend_from_slice(payload);
+    f
+}
+
+#[tokio::test]
+async fn an_http2_peer_that_answers_pings_but_sends_no_request_is_shut_down_within_the_limit() {
+    const SETTINGS: u8 = 4;
+    const PING: u8 = 6;
+    const GOAWAY: u8 = 7;
+    const ACK: u8 = 1;
+    let dir = tempfile::tempdir().unwrap();
+    let s = TestServer::start(dir.path(), ZERO_DELAY, |c| c.header_read_timeout_s = 1.0).await;
+    let mut c = TcpStream::connect(s.base.trim_start_matches("http://"))
+        .await
+        .unwrap();
+    let t0 = Instant::now();
+    // h2c with prior knowledge: the preface and empty settings, then only the answers a
+    // well-behaved client owes (settings and ping acknowledgements), never a request.
+    c.write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n")
+        .await
+        .unwrap();
+    c.write_all(&frame(SETTINGS, 0, &[])).await.unwrap();
+    let mut goaway = None;
+    let (mut pings, mut closed) = (0, None);
+    while t0.elapsed() < Duration::from_secs(8) {
+        match tokio::time::timeout(Duration::from_secs(8), read_frame(&mut c)).await {
+            Err(_) => break,
+            Ok(Err(_)) => {
+                closed = Some(t0.elapsed());
+                break;
+            }
+            Ok(Ok((SETTINGS, flags, _))) if flags & ACK == 0 => {
+                c.write_all(&frame(SETTINGS, ACK, &[])).await.unwrap();
+            }
+            Ok(Ok((PING, flags, payload))) if flags & ACK == 0 => {
+                pings += 1;
+                c.write_all(&frame(PING, ACK, &payload)).await.unwrap();
+            }
+            Ok(Ok((GOAWAY, _, _))) => {
+                goaway.get_or_insert(t0.elapsed());
+            }
+            Ok(Ok(_)) => {}
+        }
+    }
+    let goaway = goaway.expect("the server sends GOAWAY to an idle HTTP/2 connection");
+    let closed = closed.expect("and closes it");
+    assert!(
+        goaway >= Duration::from_millis(900) && closed < Duration::from_secs(4),
+        "GOAWAY after {goaway:?}, closed after {closed:?}, {pings} pings answered"
+    );
+    // Meanwhile, and after, the server answers others.
+    let r = s.client.get(s.url("/healthz")).send().await.unwrap();
+    assert_eq!(r.status(), 200);
     s.stop().await;
 }
