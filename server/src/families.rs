@@ -626,41 +626,14 @@ fn manifest_response(id: &TableId, manifest: Bytes, immutable: bool) -> Response
 /// True when `Accept` is absent or admits `application/json` (a family has no other
 /// representation).
 pub fn accepts_json(headers: &HeaderMap) -> bool {
-    let mut any = false;
-    for v in headers
-        .get_all(header::ACCEPT)
-        .iter()
-        .filter_map(|v| v.to_str().ok())
-    {
-        for range in v.split(',') {
-            let mut parts = range.split(';');
-            let mt = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-            if mt.is_empty() {
-                continue;
-            }
-            any = true;
-            let q = parts
-                .filter_map(|p| p.trim().strip_prefix("q="))
-                .filter_map(|q| q.trim().parse::<f64>().ok())
-                .find(|q| q.is_finite())
-                .unwrap_or(1.0);
-            if matches!(mt.as_str(), "application/json" | "application/*" | "*/*") && q > 0.0 {
-                return true;
-            }
-        }
-    }
-    !any
+    crate::routes::luts::accepts(headers, &["application/json"])
 }
 
 fn not_acceptable(instance: &str) -> Response {
-    let mut p = Problem::new(
-        StatusCode::NOT_ACCEPTABLE,
-        "urn:glory:problem:not-acceptable",
-        "No representation the request accepts",
+    crate::routes::luts::not_acceptable_as(
+        instance,
+        "a table family is sent as application/json (its manifest); the Accept header does not \
+         take it",
+        "application/json",
     )
-    .detail("a table family is sent as application/json (its manifest); the Accept header does not take it")
-    .pointer("")
-    .instance(instance);
-    p.allowed = Some("application/json".into());
-    p.into_response()
 }

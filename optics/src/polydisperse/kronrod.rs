@@ -171,11 +171,12 @@ pub(crate) fn nodes(a: f64, b: f64) -> [(f64, f64, f64); 15] {
 mod tests {
     use super::*;
 
-    #[test]
-    fn k7_exact_for_polynomials_of_its_degree() {
-        for degree in 0..=10 {
+    /// Checks that the Kronrod weights of `nodes` (on [0.5, 2]) integrate x^d exactly up to
+    /// `kronrod_degree`, and the Gauss weights up to `gauss_degree`.
+    fn assert_exact(nodes: &[(f64, f64, f64)], kronrod_degree: i32, gauss_degree: i32, name: &str) {
+        for degree in 0..=kronrod_degree {
             let (mut k, mut g) = (0.0, 0.0);
-            for &(x, wk, wg) in rule_nodes(PanelRule::K7, 0.5, 2.0).as_slice() {
+            for &(x, wk, wg) in nodes {
                 let f = x.powi(degree);
                 k += wk * f;
                 g += wg * f;
@@ -183,38 +184,35 @@ mod tests {
             let exact = (2f64.powi(degree + 1) - 0.5f64.powi(degree + 1)) / (degree + 1) as f64;
             assert!(
                 (k - exact).abs() < 1e-13 * exact,
-                "Kronrod 7, degree {degree}"
+                "{name} Kronrod, degree {degree}"
             );
-            if degree <= 5 {
+            if degree <= gauss_degree {
                 assert!(
                     (g - exact).abs() < 1e-13 * exact,
-                    "Gauss 3, degree {degree}"
+                    "{name} Gauss, degree {degree}"
                 );
             }
         }
     }
 
     #[test]
+    fn k7_exact_for_polynomials_of_its_degree() {
+        assert_exact(
+            rule_nodes(PanelRule::K7, 0.5, 2.0).as_slice(),
+            10,
+            5,
+            "7-point",
+        );
+    }
+
+    #[test]
     fn k21_exact_for_polynomials_of_its_degree() {
-        for degree in 0..=31 {
-            let (mut k, mut g) = (0.0, 0.0);
-            for &(x, wk, wg) in rule_nodes(PanelRule::K21, 0.5, 2.0).as_slice() {
-                let f = x.powi(degree);
-                k += wk * f;
-                g += wg * f;
-            }
-            let exact = (2f64.powi(degree + 1) - 0.5f64.powi(degree + 1)) / (degree + 1) as f64;
-            assert!(
-                (k - exact).abs() < 1e-13 * exact,
-                "Kronrod 21, degree {degree}"
-            );
-            if degree <= 19 {
-                assert!(
-                    (g - exact).abs() < 1e-13 * exact,
-                    "Gauss 10, degree {degree}"
-                );
-            }
-        }
+        assert_exact(
+            rule_nodes(PanelRule::K21, 0.5, 2.0).as_slice(),
+            31,
+            19,
+            "21-point",
+        );
         // Degree 32 is beyond the 21-point rule: the test can fail.
         let k: f64 = rule_nodes(PanelRule::K21, -1.0, 1.0)
             .as_slice()
@@ -226,21 +224,6 @@ mod tests {
 
     #[test]
     fn exact_for_polynomials_of_their_degree() {
-        for degree in 0..=22 {
-            let (mut k, mut g) = (0.0, 0.0);
-            for (x, wk, wg) in nodes(0.5, 2.0) {
-                let f = x.powi(degree);
-                k += wk * f;
-                g += wg * f;
-            }
-            let exact = (2f64.powi(degree + 1) - 0.5f64.powi(degree + 1)) / (degree + 1) as f64;
-            assert!(
-                (k - exact).abs() < 1e-13 * exact,
-                "Kronrod, degree {degree}"
-            );
-            if degree <= 13 {
-                assert!((g - exact).abs() < 1e-13 * exact, "Gauss, degree {degree}");
-            }
-        }
+        assert_exact(&nodes(0.5, 2.0), 22, 13, "15-point");
     }
 }

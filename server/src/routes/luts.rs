@@ -377,6 +377,12 @@ pub(crate) fn if_none_match(headers: &HeaderMap, etag: &str) -> bool {
 /// True when `Accept` is absent or names, with a quality above 0, a representation a table
 /// route can send: the table file, its JSON view, or a wildcard over either.
 pub fn acceptable(headers: &HeaderMap) -> bool {
+    accepts(headers, &["application/json", LUT_MEDIA_TYPE])
+}
+
+/// True when `Accept` is absent or names, with a quality above 0, one of `types` (each
+/// `application/…`) or a wildcard over it (RFC 9110 §12.5.1).
+pub(crate) fn accepts(headers: &HeaderMap, types: &[&str]) -> bool {
     let mut any = false;
     for v in headers
         .get_all(header::ACCEPT)
@@ -395,10 +401,8 @@ pub fn acceptable(headers: &HeaderMap) -> bool {
                 .filter_map(|q| q.trim().parse::<f64>().ok())
                 .find(|q| q.is_finite())
                 .unwrap_or(1.0);
-            let known = matches!(
-                mt.as_str(),
-                "application/json" | LUT_MEDIA_TYPE | "application/*" | "*/*"
-            );
+            let known =
+                matches!(mt.as_str(), "application/*" | "*/*") || types.contains(&mt.as_str());
             if known && q > 0.0 {
                 return true;
             }
@@ -409,17 +413,27 @@ pub fn acceptable(headers: &HeaderMap) -> bool {
 
 /// 406 for an `Accept` that names nothing a table route can send.
 pub(crate) fn not_acceptable(instance: &str) -> Response {
+    not_acceptable_as(
+        instance,
+        &format!(
+            "a table is sent as {LUT_MEDIA_TYPE} (the file) or application/json (its inspect \
+             view); the Accept header names neither"
+        ),
+        &format!("{LUT_MEDIA_TYPE}, application/json"),
+    )
+}
+
+/// 406 problem at `instance`: `detail` says what the route sends, `allowed` lists its types.
+pub(crate) fn not_acceptable_as(instance: &str, detail: &str, allowed: &str) -> Response {
     let mut p = Problem::new(
         StatusCode::NOT_ACCEPTABLE,
         "urn:glory:problem:not-acceptable",
         "No representation the request accepts",
     )
-    .detail(format!(
-        "a table is sent as {LUT_MEDIA_TYPE} (the file) or application/json (its inspect view);          the Accept header names neither"
-    ))
+    .detail(detail)
     .pointer("")
     .instance(instance);
-    p.allowed = Some(format!("{LUT_MEDIA_TYPE}, application/json"));
+    p.allowed = Some(allowed.into());
     p.into_response()
 }
 
