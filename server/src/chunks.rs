@@ -102,6 +102,23 @@ pub fn prepare(state: &AppState, key: &TableKey) -> Option<crate::CostedKey> {
     (p.id == key.id()).then_some(p)
 }
 
+/// Waits for a chunk started here; if it was stored after its plan was removed (the table
+/// assembled meanwhile from a copy computed elsewhere), removes it, so that only tables stay in
+/// the store. Stored before the plan's removal, it is the owner's to remove.
+async fn remove_if_orphaned(
+    state: AppState,
+    flight: crate::jobs::Flight,
+    plan: object_store::path::Path,
+    id: TableId,
+) {
+    let stored = matches!(flight.wait().await, Ok(entry) if entry.stored);
+    if stored && matches!(state.store().read(&plan).await, Ok(None)) {
+        tracing::info!(table = %id, "removing a chunk stored after its table was assembled");
+        let _ = state.store().delete(&id).await;
+        let _ = claims::clear(state.store(), &id).await;
+    }
+}
+
 /// Every second, and whenever a computation here finishes, while this replica has a free
 /// worker: starts the first chunk of any plan in the store that is neither stored, nor computed
 /// here, nor claimed by a live claim (one chunk at a time, so that a replica does not claim more
@@ -197,11 +214,21 @@ pub async fn take_one(state: &AppState, seen: &mut Seen) -> Result<(), crate::St
                 seen.claimed.insert(id, Instant::now() + recheck);
                 continue;
             }
+            // The plan may have gone since it was listed: its table assembled (and then its
+            // chunks removed, so a chunk found missing above may be one removed) or cancelled.
+            // The owner removes the plan before the chunks, so a plan still here now means the
+            // chunk was not yet removed when it was found missing.
+            if store.read(path).await?.is_none() {
+                break;
+            }
             let Some(prepared) = prepare(state, key) else {
                 continue;
             };
             if let Ok(Ok(flight)) = state.jobs().join_or_start(state, prepared) {
                 flight.job.mark_chunk();
+                if flight.started_here {
+                    tokio::spawn(remove_if_orphaned(state.clone(), flight, path.clone(), id));
+                }
                 return Ok(());
             }
         }

@@ -1259,7 +1259,13 @@ async fn compute_chunked(
     tracing::info!(table = %prepared.id, chunks = ids.len(), "assembled from its chunks");
     crate::chunks::remove_plan(state, &prepared.id).await;
     for id in &ids {
-        let _ = store.delete(id).await;
+        // A store that fails one request now and then must not leave a chunk behind.
+        for _ in 0..3 {
+            if store.delete(id).await.is_ok() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
         let _ = claims::clear(store, id).await;
     }
     Some(Ok(entry))

@@ -1214,5 +1214,15 @@ async fn a_chunked_table_equals_the_unchunked_one_and_its_chunks_spread_over_the
         computing >= 2,
         "the chunks spread over {computing} replica(s)"
     );
-    assert_eq!(d.stored_keys().await, vec![d.key_of(&id).to_string()]);
+    // Only the table stays in the store: the owner removes the chunks before it answers done,
+    // and a chunk stored after that (by a replica that had found it missing just before) is
+    // removed by the replica that stored it.
+    let want = vec![d.key_of(&id).to_string()];
+    let t = Instant::now();
+    let mut keys = d.stored_keys().await;
+    while keys != want && t.elapsed() < Duration::from_secs(20) {
+        tokio::time::sleep(Duration::from_millis(250)).await;
+        keys = d.stored_keys().await;
+    }
+    assert_eq!(keys, want, "only the assembled table stays in the store");
 }
