@@ -30,7 +30,7 @@
 //! [`MAX_MEMBERS`]: glory_request::family::MAX_MEMBERS
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -46,6 +46,7 @@ use tokio::sync::watch;
 use crate::AppState;
 use crate::admission::{Caller, Charge};
 use crate::cache::CachedTable;
+use crate::interest::Interest;
 use crate::jobs::{Failure, JobState, JobView, eta};
 use crate::problem::Problem;
 use crate::routes::luts::{self, TableState};
@@ -102,9 +103,8 @@ pub struct FamilyJob {
     got: AtomicUsize,
     rows_begun: AtomicUsize,
     status: Mutex<Status>,
-    cancel: AtomicBool,
-    waiters: AtomicUsize,
-    last_interest: Mutex<Instant>,
+    /// Who waits for it or asked about it, and its cancellation.
+    interest: Interest,
     rx: watch::Receiver<Option<FamilyOutcome>>,
 }
 
@@ -113,7 +113,6 @@ struct Status {
     state: JobState,
     started: Option<Instant>,
     error: Option<String>,
-    cancel_reason: Option<String>,
 }
 
 impl FamilyJob {
@@ -123,37 +122,18 @@ impl FamilyJob {
 
     /// Someone asked about the job now.
     pub fn touch(&self) {
-        *self.last_interest.lock().unwrap_or_else(|e| e.into_inner()) = Instant::now();
-    }
-
-    fn wanted(&self, grace: Duration) -> bool {
-        self.waiters.load(Ordering::Relaxed) > 0
-            || self
-                .last_interest
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .elapsed()
-                < grace
+        self.interest.touch();
     }
 
     /// Asks the build to stop before its next member.
     pub fn request_cancel(&self, reason: &str) {
-        let mut s = self.status();
-        if s.cancel_reason.is_none() {
-            s.cancel_reason = Some(reason.to_string());
-        }
-        self.cancel.store(true, Ordering::Relaxed);
+        self.interest.request_cancel(reason);
     }
 
     fn cancelled(&self) -> Option<Failure> {
-        self.cancel.load(Ordering::Relaxed).then(|| {
-            Failure::Cancelled(
-                self.status()
-                    .cancel_reason
-                    .clone()
-                    .unwrap_or_else(|| "cancelled".into()),
-            )
-        })
+        self.interest
+            .cancel_requested()
+            .then(|| Failure::Cancelled(self.interest.cancel_reason()))
     }
 
     /// Whether the build has ended.
@@ -213,9 +193,7 @@ impl FamilyJob {
 
     /// Waits for the manifest.
     pub async fn wait(&self) -> FamilyOutcome {
-        self.waiters.fetch_add(1, Ordering::Relaxed);
-        // Counted out however the wait ends (a request past its time limit drops it).
-        let _w = Waiting(self);
+        let _w = self.interest.waiting();
         let mut rx = self.rx.clone();
         match rx.wait_for(|o| o.is_some()).await {
             Ok(o) => o.clone().expect("waited for Some"),
@@ -231,17 +209,6 @@ impl FamilyJob {
             self.rows_begun.fetch_add(1, Ordering::Relaxed);
         }
         self.got.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-/// Counts a waiter while it waits.
-struct Waiting<'a>(&'a FamilyJob);
-
-impl Drop for Waiting<'_> {
-    fn drop(&mut self) {
-        self.0.waiters.fetch_sub(1, Ordering::Relaxed);
-        // The grace period runs from when the last waiter left.
-        self.0.touch();
     }
 }
 
@@ -385,11 +352,8 @@ pub async fn obtain(
             state: JobState::Queued,
             started: None,
             error: None,
-            cancel_reason: None,
         }),
-        cancel: AtomicBool::new(false),
-        waiters: AtomicUsize::new(0),
-        last_interest: Mutex::new(Instant::now()),
+        interest: Interest::default(),
         rx,
     });
     {
@@ -433,7 +397,7 @@ async fn run(
     let built = tokio::task::spawn_blocking(move || {
         let mut spent = 0.0;
         let r = build_family(&plan, &mut |spec| {
-            if !j.wanted(grace) {
+            if !j.interest.wanted(grace) {
                 j.request_cancel("nobody waited for it or asked about it");
             }
             if let Some(c) = j.cancelled() {

@@ -34,7 +34,7 @@
 
 use std::collections::{HashMap, VecDeque};
 use std::panic::AssertUnwindSafe;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -45,6 +45,7 @@ use tokio::sync::{Notify, Semaphore, watch};
 use crate::AppState;
 use crate::cache::CachedTable;
 use crate::claims::{self, Acquired, Claim, Record};
+use crate::interest::Interest;
 use crate::source::{ComputeError, CostedKey, JobProgress};
 
 /// Finished job records kept for polling.
@@ -138,12 +139,8 @@ pub struct Job {
     pub estimated_seconds: f64,
     progress: AtomicU64,
     status: Mutex<Status>,
-    cancel: AtomicBool,
-    cancel_notify: Notify,
-    /// Requests waiting for the outcome now.
-    waiters: AtomicUsize,
-    /// When someone last asked about it (joined, polled, or stopped waiting).
-    last_interest: Mutex<Instant>,
+    /// Who waits for it or asked about it, and its cancellation.
+    interest: Interest,
     /// A chunk of a split table, started by this replica's scout: wanted while its plan is.
     chunk: AtomicBool,
     /// Signalled when the role is settled (claimed, followed, or computed unclaimed).
@@ -158,8 +155,6 @@ struct Status {
     role: Role,
     /// A followed job's time left, from its record.
     remote_eta: Option<f64>,
-    /// Why it was cancelled.
-    cancel_reason: Option<String>,
 }
 
 /// A snapshot of a job, for `GET /v1/jobs/{id}`.
@@ -225,12 +220,8 @@ impl Job {
                 error: None,
                 role: Role::Claiming,
                 remote_eta: None,
-                cancel_reason: None,
             }),
-            cancel: AtomicBool::new(false),
-            cancel_notify: Notify::new(),
-            waiters: AtomicUsize::new(0),
-            last_interest: Mutex::new(Instant::now()),
+            interest: Interest::default(),
             chunk: AtomicBool::new(false),
             settled: Notify::new(),
         }
@@ -301,7 +292,7 @@ impl Job {
 
     /// Someone asked about the job now.
     pub fn touch(&self) {
-        *self.last_interest.lock().unwrap_or_else(|e| e.into_inner()) = Instant::now();
+        self.interest.touch();
     }
 
     /// Marks it as a chunk of a split table (`chunks.rs`): the table's owner waits for it
@@ -312,38 +303,21 @@ impl Job {
 
     /// Whether anyone waits for it, or asked about it within `grace`.
     fn wanted(&self, grace: Duration) -> bool {
-        self.chunk.load(Ordering::Relaxed)
-            || self.waiters.load(Ordering::Relaxed) > 0
-            || self
-                .last_interest
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .elapsed()
-                < grace
+        self.chunk.load(Ordering::Relaxed) || self.interest.wanted(grace)
     }
 
     /// Asks the computation to stop (it does at its next progress report).
     pub fn request_cancel(&self, reason: &str) {
-        {
-            let mut s = self.status();
-            if s.cancel_reason.is_none() {
-                s.cancel_reason = Some(reason.to_string());
-            }
-        }
-        self.cancel.store(true, Ordering::Relaxed);
-        self.cancel_notify.notify_waiters();
+        self.interest.request_cancel(reason);
     }
 
     /// Whether cancellation was asked for.
     pub fn cancel_requested(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
+        self.interest.cancel_requested()
     }
 
     fn cancel_reason(&self) -> String {
-        self.status()
-            .cancel_reason
-            .clone()
-            .unwrap_or_else(|| "cancelled".into())
+        self.interest.cancel_reason()
     }
 
     fn set_role(&self, role: Role) {
@@ -428,17 +402,6 @@ pub struct Flight {
     pub started_here: bool,
 }
 
-/// Counts a waiter while it waits.
-struct Waiting<'a>(&'a Job);
-
-impl Drop for Waiting<'_> {
-    fn drop(&mut self) {
-        self.0.waiters.fetch_sub(1, Ordering::Relaxed);
-        // The grace period runs from when the last waiter left.
-        self.0.touch();
-    }
-}
-
 impl Flight {
     /// Waits (at most 5 s) until the flight has claimed its table in the store, found it
     /// claimed, or given up claiming (store down): from then on every replica can answer for
@@ -464,8 +427,7 @@ impl Flight {
     /// waits for or asks about is cancelled after the grace period.
     pub async fn wait(mut self) -> Outcome {
         let job = self.job.clone();
-        job.waiters.fetch_add(1, Ordering::Relaxed);
-        let _w = Waiting(&job);
+        let _w = job.interest.waiting();
         match self.rx.wait_for(|o| o.is_some()).await {
             Ok(o) => o.clone().expect("waited for Some"),
             // The computing task ended without sending: only if it panicked outside the
@@ -893,7 +855,7 @@ async fn compute(
     // A worker slot, its share of the memory budget and its rayon pool (pools.rs), unless the
     // job is cancelled while it waits.
     let peak = state.source().peak_bytes(prepared);
-    let cancelled = job.cancel_notify.notified();
+    let cancelled = job.interest.cancelled();
     let permit = if job.cancel_requested() {
         None
     } else {

@@ -32,6 +32,7 @@ pub mod claims;
 pub mod config;
 pub mod conn;
 pub mod families;
+pub mod interest;
 pub mod jobs;
 pub mod lut_source;
 pub mod memfile;
