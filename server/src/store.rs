@@ -12,7 +12,8 @@
 //! so after a power loss an entry may be torn: the checksum catches that, see below.)
 //!
 //! **Staging files left by a crash are removed.** A process killed between writing a staging file
-//! and renaming it leaves `<id>.glorylut#<n>` behind, which nothing would ever read or remove.
+//! and renaming it leaves `<id>.glorylut#<n>` behind (or a claim's, a manifest's or a plan's
+//! staging file in `jobs/`, `families/`, `chunkplans/`), which nothing would ever read or remove.
 //! [`Store::open`] removes those not written to for [`STAGING_MIN_AGE`] (a write in progress,
 //! perhaps by another process sharing the directory, touches its file all the time), and
 //! [`Store::remove_stale_staging`] is run again once that age has passed, for what a crash just
@@ -194,7 +195,7 @@ impl Store {
     }
 
     /// Removes the staging files of a local store (`<name>#<digits>`, object_store's names) under
-    /// `luts/` and `probe/` that have not been written to for [`STAGING_MIN_AGE`]; returns how
+    /// `luts/`, `probe/`, `families/`, `chunkplans/` and `jobs/<id>/` that have not been written to for [`STAGING_MIN_AGE`]; returns how
     /// many. Each is logged. Nothing to do for S3, whose writes leave nothing behind.
     pub fn remove_stale_staging(&self) -> usize {
         match &self.local_dir {
@@ -454,9 +455,22 @@ fn is_staging_name(name: &str) -> bool {
 
 /// Removes the staging files under `dir/luts` and `dir/probe` unmodified for `min_age`.
 fn remove_staging(dir: &std::path::Path, min_age: Duration) -> usize {
+    // The folders a replica writes into: the tables, the write probe, the families' manifests,
+    // the chunk plans, and each table's job folder under `jobs/`.
+    let mut folders: Vec<PathBuf> = ["luts", "probe", "families", "chunkplans"]
+        .iter()
+        .map(|sub| dir.join(sub))
+        .collect();
+    if let Ok(jobs) = std::fs::read_dir(dir.join("jobs")) {
+        folders.extend(
+            jobs.filter_map(Result::ok)
+                .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+                .map(|e| e.path()),
+        );
+    }
     let mut removed = 0;
-    for sub in ["luts", "probe"] {
-        let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
+    for folder in folders {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
             continue;
         };
         for entry in entries.filter_map(Result::ok) {

@@ -204,6 +204,15 @@ async fn staging_files_left_by_an_interrupted_write_are_removed_at_start() {
     };
     let left = plant(luts.join(format!("{id}.glorylut#1")), true);
     let left_probe = plant(probe.join("write#3"), true);
+    // A claim's and a manifest's staging files.
+    let job = dir.path().join("jobs").join(&id);
+    std::fs::create_dir_all(&job).unwrap();
+    std::fs::create_dir_all(dir.path().join("families")).unwrap();
+    let left_claim = plant(job.join("g0000000001.json#4"), true);
+    let left_family = plant(
+        dir.path().join("families").join(format!("{id}.json#5")),
+        true,
+    );
     // Written a moment ago: perhaps another process's write in progress.
     let fresh = plant(luts.join(format!("{id}.glorylut#2")), false);
     // Not a staging name (object_store's are `#` and digits only).
@@ -212,6 +221,8 @@ async fn staging_files_left_by_an_interrupted_write_are_removed_at_start() {
     let s = TestServer::start(dir.path(), ZERO_DELAY, |_| {}).await;
     assert!(!left.exists(), "the crash's staging file is gone");
     assert!(!left_probe.exists(), "the probe's staging file is gone");
+    assert!(!left_claim.exists(), "the claim's staging file is gone");
+    assert!(!left_family.exists(), "the manifest's staging file is gone");
     assert!(fresh.exists(), "a recent one is kept");
     assert!(other.exists());
     // The store works as before.
