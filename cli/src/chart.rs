@@ -835,7 +835,7 @@ pub fn growth(png: &Path) -> Result<Vec<GrowthRow>, String> {
     root.fill(&WHITE).map_err(plot_err)?;
     let (top, body) = root.split_vertically(40);
     top.draw(&Text::new(
-        "glory: the table builder's CPU seconds against droplet size (gamma, m = 1.333, 550 nm; shared 2-core machine)",
+        "glory: the table builder's CPU seconds against droplet size (gamma, m = 1.333, 550 nm; 2 cores)",
         (20, 10),
         ("sans-serif", 20).into_font(),
     ))
