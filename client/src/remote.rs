@@ -366,6 +366,70 @@ impl Server {
         started: Instant,
         progress: &(dyn Fn(Event) + Sync),
     ) -> Result<Option<Fetched>, RemoteError> {
+        match self.follow_until_done(job, id.as_str(), started, progress)? {
+            Some(table) => self.get_table(&table, id, progress).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// A table family's manifest (`glory-family/1`, its grids and its members' table ids, as
+    /// JSON): `POST /v1/luts` with the family request `body` (openapi.yaml, `LutFamilyRequest`;
+    /// [`glory_request::family::FamilySpec::from_body`] and
+    /// [`glory_request::family::prepare_family`] check one as the server does), then,
+    /// when the server answers `202`, its job followed and the manifest fetched by the family's
+    /// id. The members are tables: [`Server::fetch_id`] of each id.
+    pub fn fetch_family(
+        &self,
+        body: &serde_json::Value,
+        progress: &(dyn Fn(Event) + Sync),
+    ) -> Result<Vec<u8>, RemoteError> {
+        let bytes = serde_json::to_vec(body).map_err(|e| RemoteError::Protocol {
+            url: self.base.clone(),
+            reason: e.to_string(),
+        })?;
+        let url = format!("{}/v1/luts", self.base);
+        let started = Instant::now();
+        for _ in 0..self.opts.max_tries.max(1) {
+            let a = self.exchange(&url, progress, |agent| {
+                agent
+                    .post(&url)
+                    .header("accept", "application/json")
+                    .content_type("application/json")
+                    .send(&bytes[..])
+            })?;
+            match a.status.as_u16() {
+                200 => return manifest_from(&a, None),
+                202 => {
+                    let job = job_url(&a)?;
+                    let id = job.rsplit('/').next().unwrap_or_default().to_string();
+                    if let Some(at) = self.follow_until_done(&job, &id, started, progress)? {
+                        let m = self.exchange(&at, progress, |agent| {
+                            agent.get(&at).header("accept", "application/json").call()
+                        })?;
+                        if m.status != StatusCode::OK {
+                            return Err(unexpected(&m));
+                        }
+                        return manifest_from(&m, Some(&id));
+                    }
+                }
+                _ => return Err(unexpected(&a)),
+            }
+        }
+        Err(RemoteError::Protocol {
+            url,
+            reason: "the job kept disappearing before it finished".into(),
+        })
+    }
+
+    /// Polls `job` (the computation of `id`) until it is done (`Some`: the URL of its result),
+    /// failed or cancelled (an error), or gone (`None`: post again).
+    fn follow_until_done(
+        &self,
+        job: &str,
+        id: &str,
+        started: Instant,
+        progress: &(dyn Fn(Event) + Sync),
+    ) -> Result<Option<String>, RemoteError> {
         let url = self.resolve(job);
         loop {
             let a = self.exchange(&url, progress, |agent| {
@@ -387,7 +451,7 @@ impl Server {
                 .as_f64()
                 .filter(|e| e.is_finite() && *e >= 0.0)
                 .unwrap_or(1.0);
-            if v["id"].as_str() != Some(id.as_str()) {
+            if v["id"].as_str() != Some(id) {
                 return Err(RemoteError::Protocol {
                     url,
                     reason: format!("the job computes table {}, not {id}", v["id"]),
@@ -404,7 +468,7 @@ impl Server {
                         .as_str()
                         .map(|t| self.resolve(t))
                         .unwrap_or_else(|| format!("{}/v1/luts/{id}", self.base));
-                    return self.get_table(&table, id, progress).map(Some);
+                    return Ok(Some(table));
                 }
                 "failed" | "cancelled" => {
                     return Err(RemoteError::JobFailed {
@@ -594,6 +658,31 @@ impl Server {
             body,
         })
     }
+}
+
+/// The manifest in an answer: JSON of format `glory-family/1`, of family `id` when it is known.
+fn manifest_from(a: &Answer, id: Option<&str>) -> Result<Vec<u8>, RemoteError> {
+    let bad = |reason: String| RemoteError::Protocol {
+        url: a.url.clone(),
+        reason,
+    };
+    let v: serde_json::Value = serde_json::from_slice(&a.body)
+        .map_err(|e| bad(format!("the family manifest is not JSON: {e}")))?;
+    if v["format"].as_str() != Some("glory-family/1") {
+        return Err(bad(format!(
+            "format {}, expected a glory-family/1 manifest",
+            v["format"]
+        )));
+    }
+    if let Some(id) = id
+        && v["id"].as_str() != Some(id)
+    {
+        return Err(bad(format!(
+            "the manifest is of family {}, not {id}",
+            v["id"]
+        )));
+    }
+    Ok(a.body.clone())
 }
 
 /// The exponential backoff before retry `k` (1-based), with "equal jitter": half fixed, half

@@ -17,6 +17,7 @@ the ``glory`` command line's one-line messages.
 
 from __future__ import annotations
 
+import json
 import os
 from typing import Any, Callable, NamedTuple, Optional, Sequence, Union
 
@@ -236,6 +237,65 @@ class Client:
                    tolerance, precision),
             progress, self.url, use_cache, cache_dir,
         )
+
+
+    def family(
+        self,
+        reff_um: Union[str, Sequence[float]],
+        wavelengths_nm: Grid,
+        angles_deg: Grid,
+        veff: Union[str, float, Sequence[float]] = 0.1,
+        index: Union[str, complex, dict] = "water",
+        *,
+        interpolation_tolerance: float = 0.01,
+        temperature_c: Optional[float] = None,
+        medium_index: Optional[float] = None,
+        tolerance: float = 1e-3,
+        precision: str = "f32",
+        progress: Progress = None,
+    ) -> dict:
+        """A table family built by the server (``POST /v1/luts`` with ``family``, as ``glory lut
+        build --family-reff-um`` takes it): gamma droplets (Hansen & Travis 1974, eq. 2.56) over
+        the r_eff range ``reff_um`` (``(MIN, MAX)`` or ``"MIN:MAX"``, µm), one grid per ``veff``,
+        bisected until linear interpolation in r_eff between neighbours is within
+        ``interpolation_tolerance`` on the efficiency, the albedo, g and P11 at every wavelength
+        and angle. The other arguments are every member's, as for :func:`build_table`.
+
+        Returns the manifest (``glory-family/1``) as a dict: ``id``, ``reff_range_um``, and
+        ``rows``, one per v_eff, each with ``veff``, ``reff_um``, ``member_ids`` and
+        ``worst_accepted_error``. Each member is a table: ``client.table(id=...)``.
+        ``progress(fraction)`` follows the server's job.
+
+        >>> m = client.family((8, 12), "500:600:3", "170:180:11")        # doctest: +SKIP
+        >>> [client.table(id=i) for i in m["rows"][0]["member_ids"]]      # doctest: +SKIP
+
+        Raises :class:`InvalidInputError` for a bad request (checked here before anything is
+        sent, with the server's limits) and :class:`ServerError` when the server cannot be
+        reached, stays busy, refuses or fails."""
+        if isinstance(reff_um, str):
+            reff = reff_um
+        else:
+            reff = np.asarray(reff_um, dtype=np.float64).reshape(-1).tolist()
+        if isinstance(veff, str):
+            v = veff
+        else:
+            v = np.asarray(veff, dtype=np.float64).reshape(-1).tolist()
+        body = {
+            "family": {
+                "reff_um": reff,
+                "veff": v,
+                "interpolation_tolerance": float(interpolation_tolerance),
+            },
+            "wavelengths_nm": _grid(wavelengths_nm),
+            "angles_deg": _grid(angles_deg),
+            "index": _index(index),
+            "temperature_c": _number(temperature_c),
+            "medium_index": _number(medium_index),
+            "tolerance": _number(tolerance),
+            "precision": precision,
+        }
+        body = {k: val for k, val in body.items() if val is not None}
+        return json.loads(_glory.get_family(json.dumps(body), self.url, progress))
 
 
 class Picture(NamedTuple):

@@ -62,9 +62,11 @@ pub fn raise<T>(py: Python<'_>, r: Result<T, Failure>) -> PyResult<T> {
 }
 
 /// A request-layer error as one line naming the keyword argument: the CLI's `flag_error` with
-/// `/wavelengths_nm` → `wavelengths_nm` where the CLI writes `--wavelengths-nm`.
+/// `/wavelengths_nm` → `wavelengths_nm` where the CLI writes `--wavelengths-nm`, and a family's
+/// `/family/reff_um` → `reff_um` (`Client.family` takes the family's fields as its own).
 pub fn field_line(e: &FieldError) -> String {
     let field = e.pointer.trim_start_matches('/');
+    let field = field.strip_prefix("family/").unwrap_or(field);
     let keyword = field.split('/').next().unwrap_or(field);
     let allowed = e
         .allowed

@@ -38,6 +38,7 @@ fn _glory(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mie::mie_batch, m)?)?;
     m.add_function(wrap_pyfunction!(table::get_table, m)?)?;
     m.add_function(wrap_pyfunction!(table::get_table_by_id, m)?)?;
+    m.add_function(wrap_pyfunction!(table::get_family, m)?)?;
     m.add_function(wrap_pyfunction!(table::check_server, m)?)?;
     m.add_function(wrap_pyfunction!(table::table_id, m)?)?;
     m.add_function(wrap_pyfunction!(table::open_table, m)?)?;

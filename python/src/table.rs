@@ -464,6 +464,45 @@ pub fn get_table_by_id(
     Ok(Table::obtained(raise(py, got)?))
 }
 
+/// `_glory.get_family(body, server, progress)`: a table family's manifest (JSON text) from the
+/// server, for the family request `body` (JSON text: `family` and the members' other fields),
+/// checked here first as the server checks it.
+#[pyfunction]
+#[pyo3(signature = (body, server, progress))]
+pub fn get_family(
+    py: Python<'_>,
+    body: &str,
+    server: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<String> {
+    let body: serde_json::Value = raise(
+        py,
+        serde_json::from_str(body).map_err(|e| Failure::Input(format!("family request: {e}"))),
+    )?;
+    raise(
+        py,
+        glory_request::family::FamilySpec::from_body(&body)
+            .and_then(|f| glory_request::family::prepare_family(&f))
+            .map(|_| ())
+            .map_err(Failure::from),
+    )?;
+    let remote = raise(py, server_of(server))?;
+    let relay = Relay::new(progress);
+    let got = py.detach(|| {
+        remote
+            .fetch_family(&body, &|e| relay.show(Progress::Server(e)))
+            .map_err(|e| Failure::Server(e.to_string()))
+    });
+    if let Some(e) = relay.take_error() {
+        return Err(e);
+    }
+    let bytes = raise(py, got)?;
+    raise(
+        py,
+        String::from_utf8(bytes).map_err(|e| Failure::Server(format!("family manifest: {e}"))),
+    )
+}
+
 /// `_glory.check_server(url)`: refuses an unusable server URL (before any connection).
 #[pyfunction]
 pub fn check_server(py: Python<'_>, url: &str) -> PyResult<()> {

@@ -96,3 +96,37 @@ def test_server_errors(server, tmp_path):
     closed = f"http://127.0.0.1:{free_port()}"
     with pytest.raises(glory.ServerError, match="cannot reach the server"):
         glory.Client(closed, cache=False).table(**REQUEST)
+
+
+def test_a_family_from_the_server_is_a_manifest_whose_members_are_tables(server):
+    fractions = []
+    client = glory.Client(server, cache=False)
+    grid = dict(wavelengths_nm="500,600", angles_deg="170:180:11", tolerance=1e-2)
+    m = client.family((3, 5), **grid, veff=[0.1], interpolation_tolerance=0.05,
+                      progress=fractions.append)
+    assert m["format"] == "glory-family/1" and len(m["id"]) == 64
+    assert m["reff_range_um"] == [3.0, 5.0]
+    (row,) = m["rows"]
+    assert row["veff"] == 0.1
+    r = row["reff_um"]
+    assert r[0] == 3.0 and r[-1] == 5.0 and r == sorted(r) and len(r) >= 3
+    assert len(row["member_ids"]) == len(r)
+    assert 0.0 <= row["worst_accepted_error"] <= 0.05
+    assert fractions, "the family's job reaches the callback"
+    # Each member is the single table of its r_eff, as the server stores it and as it is built here.
+    for reff, member in zip(r, row["member_ids"]):
+        spec = dict(distribution=f"gamma:reff_um={reff},veff=0.1", **grid)
+        assert glory.table_id(**spec) == member
+    first = client.table(id=row["member_ids"][1])
+    here = glory.build_table(distribution=f"gamma:reff_um={r[1]},veff=0.1", **grid, cache=False)
+    assert first.to_bytes() == here.to_bytes()
+    # The same family again: the same manifest, the stored one.
+    assert client.family("3:5", **grid, veff=0.1, interpolation_tolerance=0.05) == m
+
+
+def test_a_bad_family_is_refused_before_anything_is_sent(server):
+    client = glory.Client(server, cache=False)
+    with pytest.raises(glory.InvalidInputError, match="interpolation_tolerance"):
+        client.family((3, 5), "500", "170:180:11", interpolation_tolerance=5.0)
+    with pytest.raises(glory.InvalidInputError, match="reff_um"):
+        client.family((5, 3), "500", "170:180:11")
