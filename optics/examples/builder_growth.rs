@@ -8,7 +8,8 @@
 //! `glory` (the default builder), `glory-1band` (without the size bands: every final radius at the
 //! nodes of the largest droplet, as before them), `glory-k7`, `glory-k15`, `glory-k21` (the default
 //! builder with the 3/7, 7/15 or 10/21 Gauss–Kronrod pair, `BuildOptions::rule`; `GLORY_DX0` sets
-//! the initial panel width), `scatrs` (TOL is its rtol; one thread) or
+//! the initial panel width), `glory-nodesN` (the full stage at N Chebyshev nodes in one band,
+//! `BuildOptions::sum_nodes`, for measurements), `scatrs` (TOL is its rtol; one thread) or
 //! `estimate` (`TableRequest::estimate` of the request, no build: core-seconds, radii and units in
 //! the CPU, radii and work columns). With `GLORY_GROWTH_REF=TOL` each glory row also gives P11's
 //! largest relative error against a glory build at that tolerance (`true_error`).
@@ -90,7 +91,7 @@ fn main() {
         let n_angles = angles(set).len();
         let (c0, t0) = (cpu_seconds(), std::time::Instant::now());
         match code.as_str() {
-            "glory" | "glory-1band" | "glory-k7" | "glory-k15" | "glory-k21" => {
+            c if c.starts_with("glory") => {
                 let mut req = request(r, v, set, tol);
                 if let Some(dx0) = std::env::var("GLORY_DX0").ok().and_then(|v| v.parse().ok()) {
                     req.initial_panel_dx = dx0;
@@ -103,7 +104,11 @@ fn main() {
                     "glory-k7" => options.rule = PanelRule::K7,
                     "glory-k15" => options.rule = PanelRule::K15,
                     "glory-k21" => options.rule = PanelRule::K21,
-                    _ => {}
+                    "glory" | "glory-1band" => {}
+                    c => {
+                        let n = c.strip_prefix("glory-nodes").and_then(|n| n.parse().ok());
+                        options.sum_nodes = Some(n.expect("code: glory-nodesN"));
+                    }
                 }
                 let t = build_with_options(&req, &options, &|_| {}).unwrap();
                 let (cpu, wall) = (cpu_seconds() - c0, t0.elapsed().as_secs_f64());

@@ -94,6 +94,11 @@ pub struct BuildOptions {
     pub size_bands: bool,
     /// The Gauss–Kronrod pair of every radius panel.
     pub rule: PanelRule,
+    /// The full stage at this many Chebyshev nodes, one band for every droplet, whatever their
+    /// orders (`None`, the default: the nodes each band's orders need). For measurements only: the
+    /// size-averaged table is smoother in angle than any one droplet (bench/quadrature-study,
+    /// `angular_degree.py`), but the interpolation error of fewer nodes is not in the estimate.
+    pub sum_nodes: Option<usize>,
 }
 
 impl Default for BuildOptions {
@@ -105,6 +110,7 @@ impl Default for BuildOptions {
             speculate: true,
             size_bands: true,
             rule: PanelRule::K15,
+            sum_nodes: None,
         }
     }
 }
@@ -274,6 +280,18 @@ fn band_stores(
     let x_min = mie::size_parameter(r_min * 1000.0, l, req.medium_index);
     let x_max = mie::size_parameter(r_max * 1000.0, l, req.medium_index);
     let m = req.index.at(l)? / req.medium_index;
+    if let Some(count) = options.sum_nodes {
+        let n_max = largest_order(req, l);
+        let interp = AngleInterpolation::with_count(&req.angles_deg, count);
+        let angles = AngleSet::from_degrees(&interp.nodes_deg)?;
+        let table = batch_table(req, &angles, n_max, options.kernel)?;
+        return Ok(vec![BandStore {
+            x_top: x_max,
+            angles,
+            table,
+            interp: Some(interp),
+        }]);
+    }
     let (mut stores, mut table_bytes) = (Vec::<BandStore>::new(), 0);
     let mut x_top = x_max;
     loop {

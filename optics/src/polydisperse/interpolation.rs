@@ -64,10 +64,20 @@ impl AngleInterpolation {
     /// fewer.
     pub fn new(degrees: &[f64], n_max: usize) -> Result<Option<Self>, OpticsError> {
         let sorted = sorted_distinct(degrees);
-        let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
         let Some(count) = interpolation_nodes(&sorted, degrees.len(), n_max) else {
             return Ok(None);
         };
+        Ok(Some(Self::with_count(degrees, count)))
+    }
+
+    /// `count` nodes (at least 2) for `degrees`, whatever the orders: exact only for quantities of
+    /// a degree the nodes carry (for measurements, [`BuildOptions::sum_nodes`]).
+    ///
+    /// [`BuildOptions::sum_nodes`]: super::BuildOptions::sum_nodes
+    pub fn with_count(degrees: &[f64], count: usize) -> Self {
+        let sorted = sorted_distinct(degrees);
+        let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
+        let count = count.max(2);
         let last = count - 1;
         let nodes_deg = node_degrees(lo, hi, count);
         let bary: Vec<f64> = (0..count)
@@ -105,13 +115,13 @@ impl AngleInterpolation {
                 (start, w)
             })
             .collect();
-        Ok(Some(Self {
+        Self {
             nodes_deg,
             requested_deg: degrees.to_vec(),
             bary,
             requested: degrees.len(),
             local,
-        }))
+        }
     }
 
     /// Values at the nodes → values at the requested angles, by the exact (barycentric) map,

@@ -274,6 +274,55 @@ fn dense_angle_grids_are_interpolated_exactly() {
     );
 }
 
+/// The size-averaged table is smoother in angle than any of its droplets: summed at half the
+/// Chebyshev nodes the largest droplet's orders need, in one band (`BuildOptions::sum_nodes`), the
+/// glory slice of r_eff 5 µm droplets is the default build's to well within its tolerance, with
+/// the same radii and the same error estimate (to rounding); at a tenth of them it is not (the option is for
+/// measurements: its interpolation error is not in the estimate).
+#[test]
+fn the_averaged_table_needs_fewer_angle_nodes_than_its_droplets() {
+    use glory_optics::polydisperse::{AngleInterpolation, BuildOptions, build_with_options};
+    let dist = Distribution::gamma_eff(5.0, 0.1)
+        .unwrap()
+        .truncate_default(1e-5)
+        .unwrap();
+    let (_, r_max) = dist.range();
+    let angles: Vec<f64> = (0..601).map(|i| 150.0 + 0.05 * i as f64).collect();
+    let req = request(dist, vec![550.0], angles.clone(), 1e-3);
+    let x_max = 2.0 * std::f64::consts::PI / 0.55 * r_max;
+    let orders = AngleInterpolation::new(&angles, glory_optics::mie::max_terms(x_max))
+        .unwrap()
+        .unwrap()
+        .nodes();
+    let default = build_with_options(&req, &BuildOptions::default(), &|_| {}).unwrap();
+    let worst = |nodes: usize| {
+        let options = BuildOptions {
+            sum_nodes: Some(nodes),
+            ..BuildOptions::default()
+        };
+        let t = build_with_options(&req, &options, &|_| {}).unwrap();
+        let (w, d) = (&t.wavelengths[0], &default.wavelengths[0]);
+        let worst = w
+            .p11
+            .iter()
+            .zip(&d.p11)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max);
+        (worst, w.radii, w.error_estimate)
+    };
+    let d = &default.wavelengths[0];
+    let (half, radii, estimate) = worst(orders / 2);
+    assert!(half < 1e-5, "{} of {orders} nodes: {half:.1e}", orders / 2);
+    assert_eq!(radii, d.radii);
+    assert!((estimate / d.error_estimate - 1.0).abs() < 1e-9);
+    let (tenth, _, _) = worst(orders / 10);
+    assert!(
+        tenth > 1e-3,
+        "{} of {orders} nodes: {tenth:.1e}",
+        orders / 10
+    );
+}
+
 /// The cost estimate's counted parts follow what the build counts: its radii and its (term × angle ×
 /// radius) units within a factor of 2 of the build's own, for a slice with a proxy stage, Chebyshev
 /// nodes and size bands, for the full sphere, and for a few angles without them, from small
