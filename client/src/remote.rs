@@ -297,31 +297,55 @@ impl Server {
     ) -> Result<Fetched, RemoteError> {
         // The expanded key, not the user's spelling (`glory_request::key_body`).
         let body = glory_request::key_body(key);
-        let body = serde_json::to_vec(&body).map_err(|e| RemoteError::Protocol {
+        self.post_then_follow(
+            &body,
+            LUT_MEDIA_TYPE,
+            Some(id.as_str()),
+            progress,
+            |a| self.table_from(a, id),
+            |_, table| self.get_table(table, id, progress),
+        )
+    }
+
+    /// `POST /v1/luts` with `body`, accepting `accept`: a `200` goes to `ready`; a `202`'s job
+    /// (computing `id`, or else the id its URL names) is followed, and when it is done its id and
+    /// the URL of its result go to `done`. Every replica on one store answers for every job (its
+    /// id is the table's), so a poll through a load balancer finds it; a job that vanishes all
+    /// the same (a server whose store is down restarted) is posted again, which rejoins or
+    /// restarts the computation, a bounded number of times.
+    fn post_then_follow<T>(
+        &self,
+        body: &serde_json::Value,
+        accept: &str,
+        id: Option<&str>,
+        progress: &(dyn Fn(Event) + Sync),
+        ready: impl Fn(&Answer) -> Result<T, RemoteError>,
+        done: impl Fn(&str, &str) -> Result<T, RemoteError>,
+    ) -> Result<T, RemoteError> {
+        let body = serde_json::to_vec(body).map_err(|e| RemoteError::Protocol {
             url: self.base.clone(),
             reason: e.to_string(),
         })?;
         let url = format!("{}/v1/luts", self.base);
         let started = Instant::now();
-        // Every replica on one store answers for every job (its id is the table's), so a poll
-        // through a load balancer finds it; a job that vanishes all the same (a server whose
-        // store is down restarted) is posted again, which rejoins or restarts the computation, a
-        // bounded number of times.
         for _ in 0..self.opts.max_tries.max(1) {
             let a = self.exchange(&url, progress, |agent| {
                 agent
                     .post(&url)
-                    .header("accept", LUT_MEDIA_TYPE)
+                    .header("accept", accept)
                     .content_type("application/json")
                     .send(&body[..])
             })?;
             match a.status.as_u16() {
-                200 => return self.table_from(&a, id),
+                200 => return ready(&a),
                 202 => {
                     let job = job_url(&a)?;
-                    match self.follow_job(&job, id, started, progress)? {
-                        Some(f) => return Ok(f),
-                        None => continue,
+                    let job_id = match id {
+                        Some(id) => id.to_string(),
+                        None => job.rsplit('/').next().unwrap_or_default().to_string(),
+                    };
+                    if let Some(at) = self.follow_until_done(&job, &job_id, started, progress)? {
+                        return done(&job_id, &at);
                     }
                 }
                 _ => return Err(unexpected(&a)),
@@ -358,20 +382,6 @@ impl Server {
         self.table_from(&a, id)
     }
 
-    /// Polls `job` until it is done (then fetches the table), failed, or gone (`None`: post again).
-    fn follow_job(
-        &self,
-        job: &str,
-        id: &TableId,
-        started: Instant,
-        progress: &(dyn Fn(Event) + Sync),
-    ) -> Result<Option<Fetched>, RemoteError> {
-        match self.follow_until_done(job, id.as_str(), started, progress)? {
-            Some(table) => self.get_table(&table, id, progress).map(Some),
-            None => Ok(None),
-        }
-    }
-
     /// A table family's manifest (`glory-family/1`, its grids and its members' table ids, as
     /// JSON): `POST /v1/luts` with the family request `body` (openapi.yaml, `LutFamilyRequest`;
     /// [`glory_request::family::FamilySpec::from_body`] and
@@ -383,42 +393,22 @@ impl Server {
         body: &serde_json::Value,
         progress: &(dyn Fn(Event) + Sync),
     ) -> Result<Vec<u8>, RemoteError> {
-        let bytes = serde_json::to_vec(body).map_err(|e| RemoteError::Protocol {
-            url: self.base.clone(),
-            reason: e.to_string(),
-        })?;
-        let url = format!("{}/v1/luts", self.base);
-        let started = Instant::now();
-        for _ in 0..self.opts.max_tries.max(1) {
-            let a = self.exchange(&url, progress, |agent| {
-                agent
-                    .post(&url)
-                    .header("accept", "application/json")
-                    .content_type("application/json")
-                    .send(&bytes[..])
-            })?;
-            match a.status.as_u16() {
-                200 => return manifest_from(&a, None),
-                202 => {
-                    let job = job_url(&a)?;
-                    let id = job.rsplit('/').next().unwrap_or_default().to_string();
-                    if let Some(at) = self.follow_until_done(&job, &id, started, progress)? {
-                        let m = self.exchange(&at, progress, |agent| {
-                            agent.get(&at).header("accept", "application/json").call()
-                        })?;
-                        if m.status != StatusCode::OK {
-                            return Err(unexpected(&m));
-                        }
-                        return manifest_from(&m, Some(&id));
-                    }
+        self.post_then_follow(
+            body,
+            "application/json",
+            None,
+            progress,
+            |a| manifest_from(a, None),
+            |id, at| {
+                let m = self.exchange(at, progress, |agent| {
+                    agent.get(at).header("accept", "application/json").call()
+                })?;
+                if m.status != StatusCode::OK {
+                    return Err(unexpected(&m));
                 }
-                _ => return Err(unexpected(&a)),
-            }
-        }
-        Err(RemoteError::Protocol {
-            url,
-            reason: "the job kept disappearing before it finished".into(),
-        })
+                manifest_from(&m, Some(id))
+            },
+        )
     }
 
     /// Polls `job` (the computation of `id`) until it is done (`Some`: the URL of its result),
