@@ -238,7 +238,6 @@ class Client:
             progress, self.url, use_cache, cache_dir,
         )
 
-
     def family(
         self,
         reff_um: Union[str, Sequence[float]],
@@ -272,18 +271,10 @@ class Client:
         Raises :class:`InvalidInputError` for a bad request (checked here before anything is
         sent, with the server's limits) and :class:`ServerError` when the server cannot be
         reached, stays busy, refuses or fails."""
-        if isinstance(reff_um, str):
-            reff = reff_um
-        else:
-            reff = np.asarray(reff_um, dtype=np.float64).reshape(-1).tolist()
-        if isinstance(veff, str):
-            v = veff
-        else:
-            v = np.asarray(veff, dtype=np.float64).reshape(-1).tolist()
         body = {
             "family": {
-                "reff_um": reff,
-                "veff": v,
+                "reff_um": _grid(reff_um),
+                "veff": _grid(veff),
                 "interpolation_tolerance": float(interpolation_tolerance),
             },
             "wavelengths_nm": _grid(wavelengths_nm),
